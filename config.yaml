@@ -1,0 +1,183 @@
+# hypember: the whole experiment in one file (the single source of truth).
+# Base values are the paper's (PROTOCOL.md); a scale below only overrides budgets, sizes and,
+# where a budget a hundred times shorter needs it, learning rates. Select with --config scale=NAME.
+scale: quick
+
+runtime:
+  device: auto        # auto | cpu | cuda (auto: CUDA when present)
+  precision: fp32     # fp32 | bf16 (bfloat16 autocast of the networks)
+  threads: 1          # torch threads per job (rules run with threads: 1)
+
+envs:
+  ks:
+    id: hypember/KS-v0
+    kwargs:
+      L: 22.0
+      n_grid: 64
+      dt: 0.1
+      substeps: 15
+      frameskip: 2
+      burn_in: 100.0
+      max_steps: 999
+      n_actuators: 8
+      actuator_width: 0.8
+      ic_amplitude: 0.5
+      ic_indices: [4, 44]
+      ic_noise: 0.1
+      action_cost: 0.1
+      mu_sampling: grid             # training: uniform over the grid below
+      mu_grid: [-0.225, 0.225, 0.025]
+      mu_range: [-0.25, 0.25]
+    eval_kwargs: {mu_sampling: uniform}   # evaluation: mu ~ U(mu_range)
+  gyre:
+    id: hypember/DoubleGyre-v0
+    kwargs:
+      A: 0.1
+      dt: 0.1
+      max_speed: 0.4
+      max_steps: 801
+      target_radius_sq: 0.005
+      action_cost: 0.4
+      beta_range: [0.1, 0.4]
+      omega_range: [0.5, 2.0943951023931953]
+      x_range: [0.1, 1.9]
+      y_range: [0.1, 0.9]
+    eval_kwargs: {}
+
+training:
+  seeds: [0, 1, 2, 3, 4]
+  episodes: {ks: 1000, gyre: 5000}
+  warmup_episodes: 50
+  updates_per_episode: 100
+  batch_size: 256
+  replay_size: 1000000
+  checkpoint_every: 10    # episodes between atomic checkpoints
+  log_every: 10           # episodes between progress lines
+
+# Shared by every algorithm; an algorithm block may override any of them.
+agent_defaults:
+  gamma: 0.99
+  tau: 0.005
+  policy_delay: 2
+
+algorithms:
+  td3:
+    family: td3
+    actor: {type: mlp, hidden: [256, 256]}
+    critic: {type: mlp, hidden: [256, 256]}
+    critic_loss: mse
+    actor_lr: 3.0e-4
+    critic_lr: 3.0e-4
+    explore_noise: 0.1
+    target_noise: 0.2
+    noise_clip: 0.5
+  hyperl:
+    family: td3
+    actor: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
+    critic: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
+    critic_loss: huber
+    actor_lr: 1.0e-6
+    critic_lr: 5.0e-5
+    explore_noise: 0.1
+    target_noise: 0.2
+    noise_clip: 0.5
+  polyl0_td3:
+    family: td3
+    actor: {type: poly, degree: 2, drop_rate: 0.2, temperature: 0.6666666666666666,
+            stretch: [-0.1, 1.1], l0_weight_decay: 1.0e-5, l0_penalty: 1.0e-3}
+    critic: {type: mlp, hidden: [256, 256]}
+    critic_loss: mse
+    actor_lr: 1.0e-3
+    critic_lr: 3.0e-4
+    explore_noise: 0.1
+    target_noise: 0.2
+    noise_clip: 0.5
+  sunrise:
+    family: sunrise
+    ensemble_size: 5
+    actor: {type: mlp, hidden: [1024, 1024]}
+    critic: {type: mlp, hidden: [1024, 1024]}
+    critic_loss: mse
+    actor_lr: 1.0e-4
+    critic_lr: 1.0e-4
+    alpha_lr: 1.0e-4
+    init_alpha: 0.1
+    log_std_bounds: [-10.0, 2.0]
+    ucb_eta: 5.0
+    bellman_temperature: 20.0
+  hypember:
+    family: sunrise
+    ensemble_size: 5
+    actor: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
+    critic: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
+    critic_loss: huber
+    actor_lr: 1.0e-6
+    critic_lr: 5.0e-6
+    alpha_lr: 1.0e-4
+    init_alpha: 0.1
+    log_std_bounds: [-10.0, 2.0]
+    ucb_eta: 5.0
+    bellman_temperature: 20.0
+
+robustness:
+  scenarios: [measurement, misspecification, combined]
+  levels: [0.0, 0.05, 0.1, 0.2, 0.3, 0.4]
+  episodes: 20          # per trained seed and level; the same episodes everywhere
+  seed: 12345           # evaluation episodes (common random numbers)
+  lambdas: [0.0, 0.25, 0.5, 1.0]   # UA selection argmax(Q_mean - lambda Q_std), ensembles only
+  headline_lambda: 0.25
+
+cases:
+  ks:
+    algos: [hypember, sunrise, hyperl]
+    reset: {seed: 2024, mu: 0.175}
+    # condition: [measurement level, misspecification level]
+    conditions: {ideal: [0.0, 0.0], measurement: [0.2, 0.0], misspecification: [0.0, 0.3], combined: [0.2, 0.3]}
+    q_levels: [0.0, 0.2]
+    noise_seed: 7
+  gyre:
+    algos: [hypember, sunrise, hyperl]
+    reset: {seed: 2024, mu: [0.19, 0.85], start: [0.55, 0.51], target: [1.09, 0.13]}
+    conditions: {ideal: [0.0, 0.0], measurement: [0.4, 0.0], misspecification: [0.0, 0.4], combined: [0.4, 0.4]}
+    q_levels: [0.0, 0.2, 0.4]
+    q_grid: 41            # points per unit length of the Q map over the domain
+    noise_seed: 7
+
+# A scale deep-merges into everything above; only existing keys may be overridden.
+scales:
+  paper: {}
+  quick:
+    training:
+      seeds: [0, 1, 2]
+      episodes: {ks: 60, gyre: 150}
+      warmup_episodes: 5
+      updates_per_episode: 100
+    algorithms:
+      sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4}
+      hypember: {actor: {trunk: [256], blocks: 0, generated: [64]}, critic: {trunk: [256], blocks: 0, generated: [64]},
+                 actor_lr: 1.0e-4, critic_lr: 3.0e-4}
+      hyperl: {actor: {trunk: [256], blocks: 0, generated: [64]}, critic: {trunk: [256], blocks: 0, generated: [64]},
+               actor_lr: 1.0e-4, critic_lr: 3.0e-4}
+    robustness: {episodes: 10}
+  smoke:
+    envs:
+      ks: {kwargs: {max_steps: 60, burn_in: 20.0}}
+      gyre: {kwargs: {max_steps: 60}}
+    training:
+      seeds: [0]
+      episodes: {ks: 3, gyre: 3}
+      warmup_episodes: 1
+      updates_per_episode: 4
+      batch_size: 32
+      replay_size: 10000
+      checkpoint_every: 1
+      log_every: 1
+    algorithms:
+      td3: {actor: {hidden: [32, 32]}, critic: {hidden: [32, 32]}}
+      hyperl: {actor: {trunk: [32], blocks: 0, generated: [16]}, critic: {trunk: [32], blocks: 0, generated: [16]}}
+      polyl0_td3: {critic: {hidden: [32, 32]}}
+      sunrise: {ensemble_size: 3, actor: {hidden: [32, 32]}, critic: {hidden: [32, 32]}}
+      hypember: {ensemble_size: 3, actor: {trunk: [32], blocks: 0, generated: [16]}, critic: {trunk: [32], blocks: 0, generated: [16]}}
+    robustness: {levels: [0.0, 0.2, 0.4], episodes: 2, lambdas: [0.0, 0.25]}
+    cases:
+      gyre: {q_grid: 5}

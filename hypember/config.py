@@ -1,0 +1,179 @@
+"""The experiment configuration: load config.yaml, apply a scale, validate, and cut it into jobs.
+
+`config.yaml` is the single source of truth. A scale is a partial copy of the config that is
+deep-merged into it; it may only override keys that exist, so a typo in a scale is an error
+rather than a silently ignored setting. Every job gets the slice of the resolved config it
+depends on (`train_job`, `sweep_job`, `case_job`), which the Snakefile passes as `params:` so a
+change reruns exactly the jobs that read it.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from pathlib import Path
+
+import yaml
+
+SCHEMA = Path("workflow/schemas/config.schema.yaml")
+SELECTION_MEAN = "mean"
+
+
+class ConfigError(ValueError):
+    """A config value is wrong; the message names the key."""
+
+
+def project_root(start: str | Path = ".") -> Path:
+    """The folder holding config.yaml and the Snakefile, searched upwards from `start`.
+
+    Notebooks run with the notebook's folder (JupyterLab, nbval) or the project root (papermill
+    from the Snakefile) as working directory; every path in the project is relative to the root.
+    """
+    here = Path(start).resolve()
+    for folder in (here, *here.parents):
+        if (folder / "config.yaml").is_file() and (folder / "Snakefile").is_file():
+            return folder
+    raise FileNotFoundError(f"no project root (config.yaml + Snakefile) above {here}")
+
+
+def deep_merge(base: dict, overlay: dict, where: str = "") -> dict:
+    """`base` updated recursively by `overlay`; keys absent from `base` are an error."""
+    merged = copy.deepcopy(base)
+    for key, value in overlay.items():
+        path = f"{where}.{key}" if where else str(key)
+        if key not in merged:
+            raise ConfigError(f"config key '{path}' does not exist in the base config (typo?)")
+        if isinstance(value, dict) and isinstance(merged[key], dict):
+            merged[key] = deep_merge(merged[key], value, path)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def _schema_errors(config: dict, schema_path: Path) -> list[str]:
+    import jsonschema
+
+    schema = yaml.safe_load(schema_path.read_text())
+    validator = jsonschema.Draft202012Validator(schema)
+    messages = []
+    for error in sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path)):
+        # oneOf/if-then errors are vague at the top; the deepest sub-error names the real key
+        leaf = error
+        while leaf.context:
+            leaf = max(leaf.context, key=lambda e: len(e.absolute_path))
+        key = ".".join(str(p) for p in leaf.absolute_path) or "<top level>"
+        messages.append(f"config key '{key}': {leaf.message}")
+    return messages
+
+
+def validate(config: dict, schema_path: Path | None = None, what: str = "config") -> None:
+    """Raise one ConfigError listing every schema violation, each naming its key."""
+    schema_path = schema_path or project_root() / SCHEMA
+    errors = _schema_errors(config, schema_path)
+    if errors:
+        raise ConfigError(f"invalid {what}:\n  " + "\n  ".join(errors))
+    for name, algo in config["algorithms"].items():
+        family = "td3" if name in ("td3", "hyperl", "polyl0_td3") else "sunrise"
+        if algo["family"] != family:
+            raise ConfigError(f"config key 'algorithms.{name}.family': must be '{family}'")
+    for env, case in config["cases"].items():
+        missing = [a for a in case["algos"] if a not in config["algorithms"]]
+        if missing:
+            raise ConfigError(f"config key 'cases.{env}.algos': unknown algorithm(s) {missing}")
+
+
+def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None) -> dict:
+    """The config of one scale: validated base, scale overlay merged in, validated again."""
+    validate(raw, schema_path, "config.yaml")
+    scale = scale or raw["scale"]
+    if scale not in raw["scales"]:
+        raise ConfigError(f"config key 'scale': unknown scale '{scale}'; "
+                          f"choose one of {sorted(raw['scales'])}")
+    config = deep_merge({k: v for k, v in raw.items() if k != "scales"}, raw["scales"][scale],
+                        f"scales.{scale}")
+    config["scale"] = scale
+    validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
+    return config
+
+
+def load(path: str | Path = "config.yaml", scale: str | None = None) -> dict:
+    """Read and resolve `path` (relative to the project root unless absolute)."""
+    root = project_root()
+    path = Path(path) if Path(path).is_absolute() else root / path
+    return resolve(yaml.safe_load(path.read_text()), scale, root / SCHEMA)
+
+
+def check_envs(config: dict) -> None:
+    """Build every environment once so a bad env kwarg fails before any job starts."""
+    import gymnasium as gym
+
+    import hypember  # noqa: F401  (registers the ids)
+
+    for name, env in config["envs"].items():
+        for kwargs in (env["kwargs"], {**env["kwargs"], **env["eval_kwargs"]}):
+            try:
+                gym.make(env["id"], **kwargs).close()
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"config key 'envs.{name}': {err}") from err
+
+
+def selections(config: dict, algo: str) -> list[str]:
+    """Evaluation action selections: the deterministic actor, plus UA for the ensembles."""
+    if config["algorithms"][algo]["family"] != "sunrise":
+        return [SELECTION_MEAN]
+    return [SELECTION_MEAN] + [ua_name(lam) for lam in config["robustness"]["lambdas"]]
+
+
+def ua_name(lam: float) -> str:
+    return f"ua_{lam:g}"
+
+
+def agent_hparams(config: dict, algo: str, seed: int) -> dict:
+    """Everything `hypember.agents.make` needs: shared defaults, the algorithm, the runtime."""
+    return {**config["agent_defaults"], **config["algorithms"][algo], **config["runtime"],
+            "seed": seed}
+
+
+def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
+    """The slice of the config one training run depends on."""
+    training = {k: v for k, v in config["training"].items() if k not in ("seeds", "episodes")}
+    return {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
+            "env_id": config["envs"][env]["id"], "env_kwargs": config["envs"][env]["kwargs"],
+            "episodes": config["training"]["episodes"][env], **training,
+            "agent": agent_hparams(config, algo, seed)}
+
+
+def eval_env_kwargs(config: dict, env: str) -> dict:
+    return {**config["envs"][env]["kwargs"], **config["envs"][env]["eval_kwargs"]}
+
+
+def sweep_job(config: dict, env: str, algo: str, seed: int, scenario: str) -> dict:
+    """The slice of the config one robustness sweep depends on (the model file carries the rest)."""
+    rob = config["robustness"]
+    return {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
+            "scenario": scenario, "levels": rob["levels"], "episodes": rob["episodes"],
+            "eval_seed": rob["seed"], "selections": selections(config, algo),
+            "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+
+
+def case_job(config: dict, env: str, algo: str) -> dict:
+    """The slice of the config one fixed-case job depends on (first training seed's agent)."""
+    case = config["cases"][env]
+    family = config["algorithms"][algo]["family"]
+    lam = config["robustness"]["headline_lambda"]
+    return {"scale": config["scale"], "env": env, "algo": algo,
+            "seed": config["training"]["seeds"][0], **case,
+            "selection": ua_name(lam) if algo == "hypember" else SELECTION_MEAN,
+            "ensemble": family == "sunrise",
+            "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+
+
+def digest(obj) -> str:
+    """A short stable hash of a JSON-able object (for params: and provenance)."""
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def notebook_code_hash(path: str | Path) -> str:
+    """Hash of a notebook's code cells only: re-saving it in JupyterLab changes nothing here."""
+    cells = json.loads(Path(path).read_text())["cells"]
+    return digest([c["source"] for c in cells if c["cell_type"] == "code"])

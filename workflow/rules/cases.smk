@@ -1,0 +1,41 @@
+# The paper's fixed cases: trajectories (Figs. 6-8, 13) and ensemble Q mean / std (Figs. 9, 14).
+
+
+def case_model(wildcards):
+    return f"{R}/train/{wildcards.env}/{wildcards.algo}/seed{SEEDS[0]}.pt"
+
+
+def case_parameters(wildcards, input, output):
+    job = hc.case_job(CFG, wildcards.env, wildcards.algo)
+    return parameters(job=job, model=input.model, output=output[0])
+
+
+rule cases:
+    input:
+        notebook=ancient("notebooks/cases.ipynb"),
+        model=case_model,
+    output:
+        f"{R}/cases/{{env}}/{{algo}}.nc",
+    log:
+        notebook=f"{R}/logs/cases/{{env}}/{{algo}}.ipynb",
+        text=f"{R}/logs/cases/{{env}}/{{algo}}.log",
+    benchmark:
+        f"{R}/benchmarks/cases/{{env}}/{{algo}}.tsv"
+    params:
+        papermill=case_parameters,
+        code=code_hash("notebooks/cases.ipynb"),
+    threads: 1
+    retries: 1
+    shell:
+        PAPERMILL
+
+
+rule merge_cases:
+    input:
+        lambda w: expand(f"{R}/cases/{w.env}/{{algo}}.nc", algo=CFG["cases"][w.env]["algos"]),
+    output:
+        f"{R}/cubes/cases_{{env}}.nc",
+    run:
+        from hypember import cube
+
+        cube.write(cube.merge(input), output[0], config=CFG, title=f"hypember fixed cases ({wildcards.env})")

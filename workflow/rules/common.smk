@@ -1,0 +1,32 @@
+# Helpers shared by the rules: wildcard constraints, job lists and the papermill call.
+import json
+
+ENVS = list(CFG["envs"])
+ALGOS = list(CFG["algorithms"])
+SEEDS = CFG["training"]["seeds"]
+SCENARIOS = CFG["robustness"]["scenarios"]
+
+wildcard_constraints:
+    env="|".join(ENVS),
+    algo="|".join(ALGOS),
+    seed=r"\d+",
+    scenario="|".join(SCENARIOS),
+
+
+def code_hash(notebook):
+    """Hash of a notebook's code cells: with ancient() inputs, re-saving reruns nothing."""
+    return hc.notebook_code_hash(Path(workflow.basedir) / notebook)
+
+
+def parameters(**values):
+    """Papermill parameters as one YAML (JSON) document, shell-quoted by `:q` in the rule."""
+    return json.dumps(values, sort_keys=True)
+
+
+# papermill: the executed notebook is a log (it survives a failure with its traceback), the
+# cell output streams to a text log you can `tail -f`, numpy and torch get the job's threads.
+PAPERMILL = (
+    "export OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads}; "
+    "papermill {input.notebook:q} {log.notebook:q} -k python3 --cwd . --log-output "
+    "--no-progress-bar -y {params.papermill:q} > {log.text:q} 2>&1"
+)

@@ -1,0 +1,93 @@
+# Figure notebooks: read the merged cubes, write results/<scale>/figures and tables.
+FIG = f"{R}/figures"
+TAB = f"{R}/tables"
+CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
+ENSEMBLES = [a for a in ALGOS if CFG["algorithms"][a]["family"] == "sunrise"]
+
+
+def figure_parameters(**inputs):
+    """Papermill parameters of a figure notebook: its input cubes and the output folders."""
+    def params(wildcards, input):
+        return parameters(**{k: input[k] for k in inputs}, figures=FIG, tables=TAB, scale=CFG["scale"])
+    return params
+
+
+def figure_rule_log(name):
+    return {"notebook": f"{R}/notebooks/{name}.ipynb", "text": f"{R}/logs/figures/{name}.log"}
+
+
+rule fig_training:
+    input:
+        notebook=ancient("notebooks/fig_training.ipynb"),
+        training=f"{R}/cubes/training.nc",
+    output:
+        expand(f"{FIG}/training_{{env}}.png", env=ENVS),
+        expand(f"{TAB}/training_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
+    log:
+        **figure_rule_log("fig_training"),
+    params:
+        papermill=figure_parameters(training=True),
+        code=code_hash("notebooks/fig_training.ipynb"),
+    threads: 1
+    retries: 1
+    shell:
+        PAPERMILL
+
+
+rule fig_robustness:
+    input:
+        notebook=ancient("notebooks/fig_robustness.ipynb"),
+        robustness=f"{R}/cubes/robustness.nc",
+    output:
+        expand(f"{FIG}/robustness_{{env}}_{{scenario}}.png", env=ENVS, scenario=SCENARIOS),
+        expand(f"{FIG}/lambda_ablation_{{env}}.png", env=ENVS) if ENSEMBLES else [],
+        f"{TAB}/robustness.csv",
+        f"{TAB}/lambda_ablation.csv" if ENSEMBLES else [],
+    log:
+        **figure_rule_log("fig_robustness"),
+    params:
+        papermill=figure_parameters(robustness=True),
+        code=code_hash("notebooks/fig_robustness.ipynb"),
+    threads: 1
+    retries: 1
+    shell:
+        PAPERMILL
+
+
+rule fig_cases:
+    input:
+        notebook=ancient("notebooks/fig_cases.ipynb"),
+        cases_ks=f"{R}/cubes/cases_ks.nc",
+        cases_gyre=f"{R}/cubes/cases_gyre.nc",
+    output:
+        expand(f"{FIG}/ks_case_{{algo}}.png", algo=CASE_ALGOS["ks"]),
+        f"{FIG}/gyre_cases.png",
+        expand(f"{FIG}/{{env}}_q.png", env=ENVS) if "hypember" in ALGOS else [],
+        expand(f"{TAB}/cases_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
+    log:
+        **figure_rule_log("fig_cases"),
+    params:
+        papermill=figure_parameters(cases_ks=True, cases_gyre=True),
+        code=code_hash("notebooks/fig_cases.ipynb"),
+    threads: 1
+    retries: 1
+    shell:
+        PAPERMILL
+
+
+rule hyperparameters:
+    input:
+        notebook=ancient("notebooks/hyperparameters.ipynb"),
+    output:
+        f"{TAB}/hyperparameters.md",
+        f"{TAB}/hyperparameters.csv",
+    log:
+        **figure_rule_log("hyperparameters"),
+    params:
+        papermill=lambda w: parameters(scale=CFG["scale"], tables=TAB,
+                                       config_digest=hc.digest(CFG["algorithms"])),
+        code=code_hash("notebooks/hyperparameters.ipynb"),
+    threads: 1
+    retries: 1
+    shell:
+        PAPERMILL

@@ -1,0 +1,40 @@
+# One training run per algorithm x environment x seed.
+
+
+def train_parameters(wildcards, output):
+    job = hc.train_job(CFG, wildcards.env, wildcards.algo, int(wildcards.seed))
+    # The checkpoint lives outside the declared outputs (Snakemake deletes those on failure) and
+    # is named by the job's config hash, so a changed config never resumes a stale run.
+    checkpoint = f"{R}/checkpoints/{wildcards.env}/{wildcards.algo}/seed{wildcards.seed}-{hc.digest(job)}.pt"
+    return parameters(job=job, curve=output.curve, model=output.model, checkpoint=checkpoint)
+
+
+rule train:
+    input:
+        notebook=ancient("notebooks/train.ipynb"),
+    output:
+        curve=f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.nc",
+        model=f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.pt",
+    log:
+        notebook=f"{R}/logs/train/{{env}}/{{algo}}/seed{{seed}}.ipynb",
+        text=f"{R}/logs/train/{{env}}/{{algo}}/seed{{seed}}.log",
+    benchmark:
+        f"{R}/benchmarks/train/{{env}}/{{algo}}/seed{{seed}}.tsv"
+    params:
+        papermill=train_parameters,
+        code=code_hash("notebooks/train.ipynb"),
+    threads: 1
+    retries: 1
+    shell:
+        PAPERMILL
+
+
+rule merge_training:
+    input:
+        expand(f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.nc", env=ENVS, algo=ALGOS, seed=SEEDS),
+    output:
+        f"{R}/cubes/training.nc",
+    run:
+        from hypember import cube
+
+        cube.write(cube.merge(input), output[0], config=CFG, title="hypember training curves")

@@ -1,0 +1,166 @@
+# JSON Schema of config.yaml, checked (for the base config and for the resolved scale) before any job.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: hypember experiment configuration
+type: object
+additionalProperties: false
+required: [scale, runtime, envs, training, agent_defaults, algorithms, robustness, cases, scales]
+
+$defs:
+  pos: {type: number, exclusiveMinimum: 0}
+  nonneg: {type: number, minimum: 0}
+  posint: {type: integer, minimum: 1}
+  lr: {type: number, exclusiveMinimum: 0, maximum: 1}
+  range: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+  level: {type: number, minimum: 0, maximum: 1}
+  widths: {type: array, items: {$ref: "#/$defs/posint"}, minItems: 1}
+  env:
+    type: object
+    additionalProperties: false
+    required: [id, kwargs, eval_kwargs]
+    properties:
+      id: {type: string}
+      kwargs: {type: object}       # checked by the environment's constructor
+      eval_kwargs: {type: object}
+  algo_name: {enum: [td3, hyperl, polyl0_td3, sunrise, hypember]}
+  net:
+    type: object
+    required: [type]
+    oneOf:
+      - properties: {type: {const: mlp}, hidden: {$ref: "#/$defs/widths"}}
+        required: [hidden]
+        additionalProperties: false
+      - properties:
+          type: {const: hyper}
+          trunk: {$ref: "#/$defs/widths"}
+          blocks: {type: integer, minimum: 0}
+          generated: {$ref: "#/$defs/widths"}
+        required: [trunk, blocks, generated]
+        additionalProperties: false
+      - properties:
+          type: {const: poly}
+          degree: {type: integer, minimum: 1, maximum: 3}
+          drop_rate: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+          temperature: {$ref: "#/$defs/pos"}
+          stretch: {$ref: "#/$defs/range"}
+          l0_weight_decay: {$ref: "#/$defs/nonneg"}
+          l0_penalty: {$ref: "#/$defs/nonneg"}
+        required: [degree, drop_rate, temperature, stretch, l0_weight_decay, l0_penalty]
+        additionalProperties: false
+  algorithm:
+    type: object
+    required: [family, actor, critic, critic_loss, actor_lr, critic_lr]
+    properties:
+      family: {enum: [td3, sunrise]}
+      actor: {$ref: "#/$defs/net"}
+      critic: {$ref: "#/$defs/net"}
+      critic_loss: {enum: [mse, huber]}
+      actor_lr: {$ref: "#/$defs/lr"}
+      critic_lr: {$ref: "#/$defs/lr"}
+      gamma: {type: number, minimum: 0, maximum: 1}
+      tau: {type: number, exclusiveMinimum: 0, maximum: 1}
+      policy_delay: {$ref: "#/$defs/posint"}
+      explore_noise: {$ref: "#/$defs/nonneg"}
+      target_noise: {$ref: "#/$defs/nonneg"}
+      noise_clip: {$ref: "#/$defs/nonneg"}
+      ensemble_size: {type: integer, minimum: 2}
+      alpha_lr: {$ref: "#/$defs/lr"}
+      init_alpha: {$ref: "#/$defs/pos"}
+      log_std_bounds: {$ref: "#/$defs/range"}
+      ucb_eta: {$ref: "#/$defs/nonneg"}
+      bellman_temperature: {$ref: "#/$defs/pos"}
+    additionalProperties: false
+    if: {properties: {family: {const: td3}}}
+    then: {required: [explore_noise, target_noise, noise_clip]}
+    else: {required: [ensemble_size, alpha_lr, init_alpha, log_std_bounds, ucb_eta, bellman_temperature]}
+  case:
+    type: object
+    additionalProperties: false
+    required: [algos, reset, conditions, q_levels, noise_seed]
+    properties:
+      algos: {type: array, items: {$ref: "#/$defs/algo_name"}, minItems: 1, uniqueItems: true}
+      reset: {type: object, required: [seed], properties: {seed: {type: integer, minimum: 0}}}
+      conditions:
+        type: object
+        minProperties: 1
+        additionalProperties:
+          type: array
+          items: {$ref: "#/$defs/level"}
+          minItems: 2
+          maxItems: 2
+      q_levels: {type: array, items: {$ref: "#/$defs/level"}, minItems: 1}
+      q_grid: {type: integer, minimum: 2}
+      noise_seed: {type: integer, minimum: 0}
+
+properties:
+  scale: {type: string}
+  runtime:
+    type: object
+    additionalProperties: false
+    required: [device, precision, threads]
+    properties:
+      device: {enum: [auto, cpu, cuda]}
+      precision: {enum: [fp32, bf16]}
+      threads: {$ref: "#/$defs/posint"}
+  envs:
+    type: object
+    additionalProperties: false
+    required: [ks, gyre]
+    properties:
+      ks: {$ref: "#/$defs/env"}
+      gyre: {$ref: "#/$defs/env"}
+  training:
+    type: object
+    additionalProperties: false
+    required: [seeds, episodes, warmup_episodes, updates_per_episode, batch_size, replay_size, checkpoint_every, log_every]
+    properties:
+      seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true}
+      episodes:
+        type: object
+        additionalProperties: false
+        required: [ks, gyre]
+        properties: {ks: {$ref: "#/$defs/posint"}, gyre: {$ref: "#/$defs/posint"}}
+      warmup_episodes: {type: integer, minimum: 0}
+      updates_per_episode: {type: integer, minimum: 0}
+      batch_size: {$ref: "#/$defs/posint"}
+      replay_size: {$ref: "#/$defs/posint"}
+      checkpoint_every: {$ref: "#/$defs/posint"}
+      log_every: {$ref: "#/$defs/posint"}
+  agent_defaults:
+    type: object
+    additionalProperties: false
+    required: [gamma, tau, policy_delay]
+    properties:
+      gamma: {type: number, minimum: 0, maximum: 1}
+      tau: {type: number, exclusiveMinimum: 0, maximum: 1}
+      policy_delay: {$ref: "#/$defs/posint"}
+  algorithms:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/algo_name"}
+    additionalProperties: {$ref: "#/$defs/algorithm"}
+  robustness:
+    type: object
+    additionalProperties: false
+    required: [scenarios, levels, episodes, seed, lambdas, headline_lambda]
+    properties:
+      scenarios:
+        type: array
+        items: {enum: [measurement, misspecification, combined]}
+        minItems: 1
+        uniqueItems: true
+      levels: {type: array, items: {$ref: "#/$defs/level"}, minItems: 1, uniqueItems: true}
+      episodes: {$ref: "#/$defs/posint"}
+      seed: {type: integer, minimum: 0}
+      lambdas: {type: array, items: {$ref: "#/$defs/nonneg"}, minItems: 1, uniqueItems: true}
+      headline_lambda: {$ref: "#/$defs/nonneg"}
+  cases:
+    type: object
+    additionalProperties: false
+    required: [ks, gyre]
+    properties:
+      ks: {$ref: "#/$defs/case"}
+      gyre: {$ref: "#/$defs/case"}
+  scales:
+    type: object
+    minProperties: 1
+    additionalProperties: {type: object}
