@@ -5,10 +5,11 @@ CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
 ENSEMBLES = [a for a in ALGOS if CFG["algorithms"][a]["family"] == "sunrise"]
 
 
-def figure_parameters(**inputs):
-    """Papermill parameters of a figure notebook: its input cubes and the output folders."""
+def figure_parameters(*inputs, **extra):
+    """Papermill parameters of a figure notebook: its input cubes, the output folders, `extra`."""
     def params(wildcards, input):
-        return parameters(**{k: input[k] for k in inputs}, figures=FIG, tables=TAB, scale=CFG["scale"])
+        return parameters(**{k: input[k] for k in inputs}, figures=FIG, tables=TAB,
+                          scale=CFG["scale"], **extra)
     return params
 
 
@@ -26,7 +27,7 @@ rule fig_training:
     log:
         **figure_rule_log("fig_training"),
     params:
-        papermill=figure_parameters(training=True),
+        papermill=figure_parameters("training"),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
     retries: 1
@@ -46,7 +47,7 @@ rule fig_robustness:
     log:
         **figure_rule_log("fig_robustness"),
     params:
-        papermill=figure_parameters(robustness=True),
+        papermill=figure_parameters("robustness", headline=hc.ua_name(CFG["robustness"]["headline_lambda"])),
         code=code_hash("notebooks/fig_robustness.ipynb"),
     threads: 1
     retries: 1
@@ -67,7 +68,7 @@ rule fig_cases:
     log:
         **figure_rule_log("fig_cases"),
     params:
-        papermill=figure_parameters(cases_ks=True, cases_gyre=True),
+        papermill=figure_parameters("cases_ks", "cases_gyre"),
         code=code_hash("notebooks/fig_cases.ipynb"),
     threads: 1
     retries: 1
