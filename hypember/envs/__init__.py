@@ -1,0 +1,75 @@
+"""Environments: forced Kuramoto-Sivashinsky (``ks``) and double-gyre navigation (``gyre``).
+
+Each environment has one batched implementation (``KSVecEnv``, ``GyreVecEnv``: n episodes in
+lockstep, arrays in and out); the gymnasium single env is an n = 1 view over it (``BatchView``), so
+the physics exists once.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+
+def check(ok: bool, name: str, value, allowed: str) -> None:
+    """Raise a ValueError naming the argument, its value and what is allowed."""
+    if not ok:
+        raise ValueError(f"{name}={value!r} is invalid: must be {allowed}")
+
+
+def make_vec(name: str, n: int, **kwargs):
+    """Batched environment ``name`` in {"ks", "gyre"} with ``n`` episodes stepped together."""
+    if name == "ks":
+        from hypember.envs.ks import KSVecEnv as cls
+    elif name == "gyre":
+        from hypember.envs.gyre import GyreVecEnv as cls
+    else:
+        raise ValueError(f"name={name!r} is invalid: must be one of 'ks', 'gyre'")
+    return cls(n, **kwargs)
+
+
+class BatchView(gym.Env):
+    """A single gymnasium env as the n = 1 slice of a batched env.
+
+    Randomness: the batched env draws from this env's ``np_random`` (gymnasium seeding), so
+    ``reset(seed=s)`` gives the same episode as ``make_vec(name, 1).reset(seed=s)``.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, vec):
+        self.vec = vec
+        self.observation_space = vec.single_observation_space
+        self.action_space = vec.single_action_space
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        batched = None if options is None else {k: np.asarray(v)[None] for k, v in options.items()}
+        obs, info = self.vec.reset_from(self.np_random, seed, batched)
+        return obs[0], _unbatch(info)
+
+    def step(self, action):
+        action = np.asarray(action)
+        check(action.shape == self.action_space.shape, "action.shape", action.shape,
+              f"{self.action_space.shape}")
+        obs, reward, terminated, truncated, info = self.vec.step(action[None])
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), _unbatch(info)
+
+    @property
+    def state(self) -> np.ndarray:
+        """The full physical state (a copy)."""
+        return self.vec.state[0]
+
+    @property
+    def mu(self):
+        """The true nominal parameter(s) of the current episode."""
+        return _unbatch({"mu": self.vec.mu})["mu"]
+
+
+def _unbatch(info: dict) -> dict:
+    """First entry of every batched info value, as a Python float where scalar."""
+    out = {}
+    for key, value in info.items():
+        v = np.asarray(value)[0]
+        out[key] = v.item() if v.ndim == 0 else v
+    return out
