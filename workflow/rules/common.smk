@@ -1,5 +1,5 @@
 # Helpers shared by the rules: wildcard constraints, job lists and the papermill call.
-import json
+import yaml
 
 ENVS = list(CFG["envs"])
 ALGOS = list(CFG["algorithms"])
@@ -19,8 +19,11 @@ def code_hash(notebook):
 
 
 def parameters(**values):
-    """Papermill parameters as one YAML (JSON) document, shell-quoted by `:q` in the rule."""
-    return json.dumps(values, sort_keys=True)
+    """Papermill parameters as one line of YAML, shell-quoted by `:q` in the rule.
+
+    PyYAML writes floats so that it reads them back as floats (JSON's 1e-06 would be a string).
+    """
+    return yaml.safe_dump(values, default_flow_style=True, width=float("inf")).strip()
 
 
 # papermill: the executed notebook is a log (it survives a failure with its traceback), the

@@ -13,10 +13,6 @@ def figure_parameters(*inputs, **extra):
     return params
 
 
-def figure_rule_log(name):
-    return {"notebook": f"{R}/notebooks/{name}.ipynb", "text": f"{R}/logs/figures/{name}.log"}
-
-
 rule fig_training:
     input:
         notebook=ancient("notebooks/fig_training.ipynb"),
@@ -25,7 +21,8 @@ rule fig_training:
         expand(f"{FIG}/training_{{env}}.png", env=ENVS),
         expand(f"{TAB}/training_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
     log:
-        **figure_rule_log("fig_training"),
+        notebook=f"{R}/notebooks/fig_training.ipynb",
+        text=f"{R}/logs/figures/fig_training.log",
     params:
         papermill=figure_parameters("training"),
         code=code_hash("notebooks/fig_training.ipynb"),
@@ -45,7 +42,8 @@ rule fig_robustness:
         f"{TAB}/robustness.csv",
         f"{TAB}/lambda_ablation.csv" if ENSEMBLES else [],
     log:
-        **figure_rule_log("fig_robustness"),
+        notebook=f"{R}/notebooks/fig_robustness.ipynb",
+        text=f"{R}/logs/figures/fig_robustness.log",
     params:
         papermill=figure_parameters("robustness", headline=hc.ua_name(CFG["robustness"]["headline_lambda"])),
         code=code_hash("notebooks/fig_robustness.ipynb"),
@@ -66,7 +64,8 @@ rule fig_cases:
         expand(f"{FIG}/{{env}}_q.png", env=ENVS) if "hypember" in ALGOS else [],
         expand(f"{TAB}/cases_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
     log:
-        **figure_rule_log("fig_cases"),
+        notebook=f"{R}/notebooks/fig_cases.ipynb",
+        text=f"{R}/logs/figures/fig_cases.log",
     params:
         papermill=figure_parameters("cases_ks", "cases_gyre"),
         code=code_hash("notebooks/fig_cases.ipynb"),
@@ -83,7 +82,8 @@ rule hyperparameters:
         f"{TAB}/hyperparameters.md",
         f"{TAB}/hyperparameters.csv",
     log:
-        **figure_rule_log("hyperparameters"),
+        notebook=f"{R}/notebooks/hyperparameters.ipynb",
+        text=f"{R}/logs/figures/hyperparameters.log",
     params:
         papermill=lambda w: parameters(scale=CFG["scale"], tables=TAB,
                                        config_digest=hc.digest(CFG["algorithms"])),

@@ -5,8 +5,8 @@ def train_parameters(wildcards, output):
     job = hc.train_job(CFG, wildcards.env, wildcards.algo, int(wildcards.seed))
     # The checkpoint lives outside the declared outputs (Snakemake deletes those on failure) and
     # is named by the job's config hash, so a changed config never resumes a stale run.
-    checkpoint = f"{R}/checkpoints/{wildcards.env}/{wildcards.algo}/seed{wildcards.seed}-{hc.digest(job)}.pt"
-    return parameters(job=job, curve=output.curve, model=output.model, checkpoint=checkpoint)
+    resume_from = f"{R}/checkpoints/{wildcards.env}/{wildcards.algo}/seed{wildcards.seed}-{hc.digest(job)}.pt"
+    return parameters(job=job, curve=output.curve, model=output.model, checkpoint=resume_from)
 
 
 rule train:

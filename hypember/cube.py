@@ -1,0 +1,209 @@
+"""Result schema and atomic netCDF I/O.
+
+Every result file the pipeline writes goes through `write`, so each carries CF attributes and the
+provenance needed to trace it back to a config and a commit. Per-run files are labelled by scalar
+coordinates (or attributes) named like the cube dimensions (`env`, `algo`, `seed`, `scenario`);
+`merge` turns those labels into dimensions and combines the runs into one cube.
+"""
+
+from __future__ import annotations
+
+import datetime
+import functools
+import importlib.metadata
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import torch
+import xarray as xr
+
+from hypember import config as config_lib
+
+ENGINE = "h5netcdf"
+ROOT = Path(__file__).resolve().parents[1]
+
+# Labels of a per-run file that become cube dimensions, and the canonical dimension order.
+IDENTITY = ("env", "algo", "seed", "scenario")
+PROVENANCE = ("source", "hypember_version", "git_commit", "torch_version", "numpy_version", "config",
+              "config_hash", "scale", "device", "wall_time_s")
+ORDER = ("env", "algo", "seed", "scenario", "level", "selection", "episode", "step", "x")
+
+# long_name and units (CF: "1" for dimensionless quantities and counts) of known variables.
+KNOWN = {
+    "return": ("episode return (undiscounted sum of rewards)", "1"),
+    "length": ("episode length in RL steps", "1"),
+    "success": ("target reached before the time limit (1) or not (0)", "1"),
+    "terminated": ("episode ended by termination rather than the time limit (1) or not (0)", "1"),
+    "final_distance": ("distance to the target at the end of the episode", "1"),
+    "critic_loss": ("critic loss, mean over the episode's updates", "1"),
+    "actor_loss": ("actor loss, mean over the episode's updates", "1"),
+    "alpha_loss": ("entropy-coefficient loss, mean over the episode's updates", "1"),
+    "wall_time": ("wall-clock time of the episode (collection and updates)", "s"),
+    "y": ("KS field y(x, t)", "1"),
+    "state": ("physical state of the environment", "1"),
+    "sensors": ("observed sensor values", "1"),
+    "obs": ("observation seen by the agent", "1"),
+    "action": ("action", "1"),
+    "actions": ("action", "1"),
+    "reward": ("reward", "1"),
+    "q_mean": ("ensemble mean of Q of the chosen action", "1"),
+    "q_std": ("ensemble standard deviation of Q of the chosen action", "1"),
+    "mu": ("system parameter", "1"),
+    "env": ("environment", ""),
+    "algo": ("algorithm", ""),
+    "seed": ("training seed", "1"),
+    "episode": ("episode index", "1"),
+    "scenario": ("perturbation scenario", ""),
+    "level": ("perturbation level (fraction of the signal)", "1"),
+    "selection": ("action selection at evaluation", ""),
+    "step": ("RL step", "1"),
+    "x": ("position", "1"),
+}
+
+
+@functools.cache
+def git_commit() -> str:
+    """Commit of the project checkout, with "-dirty" for uncommitted changes; "unknown" without git."""
+    if not (ROOT / ".git").exists():
+        return "unknown"
+    try:
+        out = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty", "--abbrev=40"],
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
+
+
+def version() -> str:
+    try:
+        return importlib.metadata.version("hypember")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def config_hash(config) -> str:
+    """First 16 hex digits of the sha256 of the sorted-key JSON of `config` (= config.digest)."""
+    return config_lib.digest(config)
+
+
+def provenance(config=None, *, scale=None, device=None, wall_time_s=None) -> dict:
+    """Global attributes that say which code, config and machine produced a file."""
+    attrs = {
+        "source": f"hypember {version()} (git {git_commit()})",
+        "hypember_version": version(),
+        "git_commit": git_commit(),
+        "torch_version": str(torch.__version__),
+        "numpy_version": np.__version__,
+    }
+    if config is not None:
+        attrs["config"] = json.dumps(config, sort_keys=True, default=str)
+        attrs["config_hash"] = config_hash(config)
+        scale = scale if scale is not None else config.get("scale")
+        device = device if device is not None else config.get("runtime", {}).get("device")
+    if device == "auto":  # record what "auto" meant on this machine
+        device = f"auto ({'cuda' if torch.cuda.is_available() else 'cpu'})"
+    for key, value in (("scale", scale), ("device", device), ("wall_time_s", wall_time_s)):
+        if value is not None:
+            attrs[key] = value if isinstance(value, (int, float)) else str(value)
+    return attrs
+
+
+def _as_str(var: xr.DataArray) -> xr.DataArray:
+    if var.dtype == object and var.size and all(isinstance(v, str) for v in np.ravel(var.values)):
+        return var.astype(str)
+    return var
+
+
+def _strings(ds: xr.Dataset) -> xr.Dataset:
+    """netCDF strings come back as object arrays; give them a str dtype so coords compare and sort."""
+    return ds.assign_coords({n: _as_str(ds[n]) for n in ds.coords}).assign(
+        {n: _as_str(ds[n]) for n in ds.data_vars})
+
+
+def _annotate(ds: xr.Dataset) -> xr.Dataset:
+    """Fill in CF long_name and units where missing (strings have no units)."""
+    ds = ds.copy()
+    for name in list(ds.variables):
+        var = ds[name]
+        long_name, units = KNOWN.get(name, (name.replace("_", " "), "1"))
+        var.attrs.setdefault("long_name", long_name)
+        if var.dtype.kind not in "USO":
+            var.attrs.setdefault("units", units)
+    return _strings(ds)
+
+
+def write(ds: xr.Dataset, path, *, config=None, title="hypember result", scale=None, device=None,
+          wall_time_s=None) -> Path:
+    """Write `ds` atomically (temporary file in the same folder, then rename) with CF attributes.
+
+    A reader never sees a half-written file, and a killed job leaves the old file or none.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds = _annotate(ds.drop_encoding())  # encodings read from a source file may not fit the new data
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    history = f"{stamp} written by hypember.cube.write"
+    fresh = provenance(config, scale=scale, device=device, wall_time_s=wall_time_s)
+    kept = {k: v for k, v in ds.attrs.items()  # provenance of merged inputs is not this file's
+            if k not in PROVENANCE and v is not None and not isinstance(v, bool)}
+    ds.attrs = {**kept,
+                "Conventions": "CF-1.8", "title": title,
+                "history": "\n".join(filter(None, [ds.attrs.get("history"), history])), **fresh}
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        ds.to_netcdf(tmp, engine=ENGINE)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def read(path) -> xr.Dataset:
+    """Load a result file fully into memory (never keep a file open that another job may rewrite)."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: result file missing; run the job that writes it "
+                                f"(snakemake {path})")
+    try:
+        ds = xr.load_dataset(path, engine=ENGINE)
+    except Exception as err:
+        raise OSError(f"{path}: unreadable or corrupt netCDF file ({err}); delete it and rerun "
+                      f"the job that writes it (snakemake {path})") from err
+    return _strings(ds)
+
+
+def _label_dims(ds: xr.Dataset) -> xr.Dataset:
+    """Turn scalar identity coordinates or attributes (env, algo, seed, scenario) into length-1 dims.
+
+    Booleans become 0/1 floats so the outer join can fill missing entries with NaN.
+    """
+    ds = ds.assign({n: v.astype(float) for n, v in ds.data_vars.items() if v.dtype == bool})
+    for key in IDENTITY:
+        if key in ds.dims:
+            continue
+        if key in ds.coords:
+            ds = ds.expand_dims(key)
+        elif key in ds.attrs:
+            ds = ds.expand_dims({key: [ds.attrs[key]]})
+        ds.attrs.pop(key, None)
+    return ds
+
+
+def merge(paths) -> xr.Dataset:
+    """Combine per-run files into one cube over their identity labels.
+
+    The non-identity dimensions (episode, level, selection) are first aligned to their union, so
+    `combine_by_coords` concatenates only along the identity dimensions: runs of different lengths
+    or TD3 agents that only have the `mean` selection become NaN where they have no entry.
+    """
+    dsets = [_label_dims(read(p)) for p in paths]
+    if not dsets:
+        raise ValueError("merge: no files given")
+    dims = set().union(*(d.dims for d in dsets))
+    dsets = xr.align(*dsets, join="outer", exclude=[d for d in dims if d in IDENTITY])
+    cube = xr.combine_by_coords(dsets, join="outer", compat="no_conflicts", coords="different",
+                                data_vars="all", combine_attrs="drop_conflicts")
+    return cube.transpose(*[d for d in ORDER if d in cube.dims], ...)

@@ -1,0 +1,109 @@
+"""Result schema: CF attributes, provenance, atomic writes, string coords, merging into cubes."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from hypember import cube
+
+CONFIG = {"scale": "smoke", "runtime": {"device": "cpu"}, "training": {"batch_size": 32}}
+
+
+def training_log(env, algo, seed, episodes):
+    rng = np.random.default_rng(seed)
+    ds = xr.Dataset({"return": ("episode", rng.normal(size=episodes)),
+                     "length": ("episode", np.full(episodes, 60, dtype=np.int64)),
+                     "critic_loss": ("episode", rng.random(episodes))},
+                    coords={"episode": np.arange(episodes)})
+    return ds.assign_coords(env=env, algo=algo, seed=seed)
+
+
+def sweep_result(env, algo, seed, scenario, selections):
+    levels, episodes = [0.0, 0.2, 0.4], 2
+    shape = (len(levels), len(selections), episodes)
+    ds = xr.Dataset({"return": (("level", "selection", "episode"), np.random.default_rng(seed).normal(size=shape)),
+                     "success": (("level", "selection", "episode"), np.ones(shape, dtype=bool))},
+                    coords={"level": levels, "selection": selections, "episode": np.arange(episodes)})
+    ds.attrs.update(env=env, algo=algo, seed=seed, scenario=scenario)
+    return ds
+
+
+def test_write_sets_cf_and_provenance(tmp_path):
+    path = cube.write(training_log("gyre", "td3", 0, 4), tmp_path / "a" / "b" / "seed0.nc",
+                      config=CONFIG, title="test", wall_time_s=1.5)
+    ds = cube.read(path)
+    assert ds.attrs["Conventions"] == "CF-1.8" and ds.attrs["title"] == "test"
+    assert ds.attrs["source"].startswith("hypember ") and "git " in ds.attrs["source"]
+    assert "UTC" in ds.attrs["history"] or ds.attrs["history"].split()[0].endswith("Z")
+    assert json.loads(ds.attrs["config"]) == CONFIG
+    assert ds.attrs["config_hash"] == cube.config_hash(CONFIG) and len(ds.attrs["config_hash"]) == 16
+    assert ds.attrs["scale"] == "smoke" and ds.attrs["device"] == "cpu" and ds.attrs["wall_time_s"] == 1.5
+    for key in ("hypember_version", "git_commit", "torch_version", "numpy_version"):
+        assert ds.attrs[key]
+    for name in ("return", "length", "critic_loss", "episode"):
+        assert ds[name].attrs["long_name"] and "units" in ds[name].attrs
+    assert ds["length"].dtype == np.int64
+    assert not list(tmp_path.glob("a/b/.*tmp")), "temporary file left behind"
+
+
+def test_existing_attributes_are_kept(tmp_path):
+    ds = training_log("ks", "td3", 0, 3)
+    ds["return"].attrs.update(long_name="custom", units="J")
+    out = cube.read(cube.write(ds, tmp_path / "x.nc"))
+    assert out["return"].attrs["long_name"] == "custom" and out["return"].attrs["units"] == "J"
+
+
+def test_string_coords_round_trip(tmp_path):
+    ds = sweep_result("ks", "hypember", 1, "measurement", ["mean", "ua_0.25"])
+    out = cube.read(cube.write(ds.assign_coords(algo="hypember"), tmp_path / "s.nc"))
+    assert out["selection"].dtype.kind == "U" and list(out["selection"].values) == ["mean", "ua_0.25"]
+    assert out["algo"].dtype.kind == "U" and out["algo"].item() == "hypember"
+    assert out["success"].dtype == bool
+
+
+def test_read_errors_name_the_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="missing.nc"):
+        cube.read(tmp_path / "missing.nc")
+    bad = tmp_path / "bad.nc"
+    bad.write_bytes(b"not a netcdf file")
+    with pytest.raises(OSError, match="bad.nc.*delete"):
+        cube.read(bad)
+
+
+def test_merge_training_cube(tmp_path):
+    paths = []
+    for env in ("ks", "gyre"):
+        for algo in ("td3", "hypember"):
+            for seed in (0, 1):
+                log = training_log(env, algo, seed, {"ks": 3, "gyre": 5}[env])
+                if algo == "hypember":  # another agent family reports other losses
+                    log["alpha_loss"] = log["critic_loss"] * 2
+                paths.append(cube.write(log, tmp_path / env / algo / f"seed{seed}.nc", wall_time_s=2.0))
+    merged = cube.merge(paths)
+    assert np.isnan(merged["alpha_loss"].sel(algo="td3")).all()
+    assert np.isfinite(merged["alpha_loss"].sel(env="gyre", algo="hypember")).all()
+    assert merged["return"].dims == ("env", "algo", "seed", "episode")
+    assert merged.sizes == {"env": 2, "algo": 2, "seed": 2, "episode": 5}
+    assert np.isnan(merged["return"].sel(env="ks", episode=4)).all()
+    original = cube.read(paths[-1])
+    np.testing.assert_array_equal(merged["return"].sel(env="gyre", algo="hypember", seed=1), original["return"])
+    out = cube.read(cube.write(merged, tmp_path / "cubes" / "training.nc", config=CONFIG))
+    assert set(out["env"].values) == {"ks", "gyre"} and out["env"].dtype.kind == "U"
+    assert json.loads(out.attrs["config"]) == CONFIG and "wall_time_s" not in out.attrs
+
+
+def test_merge_robustness_cube(tmp_path):
+    paths = []
+    for algo, selections in (("td3", ["mean"]), ("hypember", ["mean", "ua_0.0", "ua_0.25"])):
+        for scenario in ("measurement", "combined"):
+            for seed in (0, 1):
+                paths.append(cube.write(sweep_result("gyre", algo, seed, scenario, selections),
+                                        tmp_path / f"{algo}_{seed}_{scenario}.nc"))
+    merged = cube.merge(paths)
+    assert merged["return"].dims == ("env", "algo", "seed", "scenario", "level", "selection", "episode")
+    assert merged.sizes["selection"] == 3 and merged.sizes["scenario"] == 2
+    assert np.isnan(merged["return"].sel(algo="td3", selection="ua_0.25")).all()
+    assert (merged["success"].sel(algo="hypember") == 1).all()
+    assert "algo" not in merged.attrs and merged.attrs["Conventions"] == "CF-1.8"

@@ -1,0 +1,135 @@
+"""The Snakemake pipeline: DAG sizes, the whole smoke pipeline end to end, rerun behaviour.
+
+The smoke run writes results/smoke/ in the project (the notebooks' nbval defaults read it), so
+these tests run before the notebooks are validated (pytest's testpaths order: tests, notebooks).
+"""
+import copy
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import xarray as xr
+import yaml
+
+from hypember import config as hc
+
+ROOT = hc.project_root()
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--cores", "2"]
+
+
+def snakemake(*args, check=True):
+    done = subprocess.run([*SNAKEMAKE, *args], cwd=ROOT, capture_output=True, text=True)
+    if check and done.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}")
+    return done.stdout + done.stderr
+
+
+def job_counts(dry_run_output):
+    """{rule: count} from the 'Job stats' table of a dry run (empty when nothing is to be done)."""
+    table = dry_run_output.split("Job stats:")[-1] if "Job stats:" in dry_run_output else ""
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M) if m[1] != "total"}
+
+
+def test_paper_scale_dag_has_the_expected_jobs():
+    counts = job_counts(snakemake("-n", "--config", "scale=paper"))
+    assert counts["train"] == 5 * 2 * 5        # algorithms x environments x seeds
+    assert counts["sweep"] == 5 * 2 * 5 * 3    # ... x scenarios
+    assert counts["cases"] == 2 * 3 and counts["merge_cases"] == 2
+
+
+def test_quick_scale_dry_run_is_clean():
+    counts = job_counts(snakemake("-n", "--config", "scale=quick"))
+    assert counts["train"] == 5 * 2 * 3
+
+
+def test_bad_config_fails_before_any_job(tmp_path):
+    raw = yaml.safe_load((ROOT / "config.yaml").read_text())
+    raw["robustness"]["levels"] = [0.0, -0.2]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(raw))
+    out = snakemake("-n", "--configfile", str(bad), check=False)
+    assert "robustness.levels.1" in out
+    assert "Job stats" not in out
+
+
+@pytest.fixture(scope="module")
+def smoke():
+    """Run the whole smoke pipeline once (from whatever state results/smoke is in)."""
+    snakemake("--config", "scale=smoke")
+    return ROOT / "results" / "smoke"
+
+
+def test_smoke_pipeline_builds_every_cube_figure_and_table(smoke):
+    training = xr.load_dataset(smoke / "cubes" / "training.nc", engine="h5netcdf")
+    assert set(training["algo"].values) == {"td3", "hyperl", "polyl0_td3", "sunrise", "hypember"}
+    assert set(training["env"].values) == {"ks", "gyre"}
+    assert training["return"].notnull().all()
+    robustness = xr.load_dataset(smoke / "cubes" / "robustness.nc", engine="h5netcdf")
+    for dim in ("env", "algo", "seed", "scenario", "level", "selection", "episode"):
+        assert dim in robustness.dims
+    for cube in (training, robustness):
+        assert cube.attrs["Conventions"].startswith("CF")
+        assert json.loads(cube.attrs["config"])["scale"] == "smoke"
+        assert "git" in cube.attrs["source"]
+    # every deterministic agent has exactly one selection, the ensembles all of them
+    td3 = robustness["return"].sel(algo="td3")
+    assert td3.sel(selection="mean").notnull().all()
+    assert td3.sel(selection="ua_0.25").isnull().all()
+    assert robustness["return"].sel(algo="hypember").notnull().all()
+    for name in ("training_ks.png", "robustness_gyre_combined.png", "ks_case_hypember.png",
+                 "gyre_cases.png", "gyre_q.png", "ks_q.png", "lambda_ablation_ks.png"):
+        assert (smoke / "figures" / name).stat().st_size > 1000, name
+    for name in ("training_ks.md", "training_gyre.md", "cases_ks.md", "cases_gyre.md",
+                 "hyperparameters.md", "robustness.csv", "lambda_ablation.csv"):
+        assert (smoke / "tables" / name).stat().st_size > 0, name
+    assert not list(smoke.rglob("*.tmp*")), "a temporary file was left behind"
+    assert not list((smoke / "checkpoints").rglob("*.pt")), "finished runs must drop their checkpoints"
+
+
+def rerun_counts(tmp_path, change):
+    """Jobs a dry run would redo after `change` to the smoke config (nothing is executed)."""
+    raw = yaml.safe_load((ROOT / "config.yaml").read_text())
+    changed = copy.deepcopy(raw)
+    change(changed)
+    path = tmp_path / "changed.yaml"
+    path.write_text(yaml.safe_dump(changed))
+    return job_counts(snakemake("-n", "--configfile", str(path), "--config", "scale=smoke"))
+
+
+def test_up_to_date_pipeline_reruns_nothing(smoke):
+    assert job_counts(snakemake("-n", "--config", "scale=smoke")) == {}
+
+
+def test_one_learning_rate_reruns_only_that_algorithm(smoke, tmp_path):
+    counts = rerun_counts(tmp_path, lambda c: c["algorithms"]["td3"].update(actor_lr=1e-3))
+    assert counts.pop("train") == 2 and counts.pop("sweep") == 2 * 3   # td3 x envs (x scenarios)
+    assert "cases" not in counts                                        # td3 has no fixed case
+    assert set(counts) <= {"merge_training", "merge_robustness", "fig_training", "fig_robustness",
+                           "hyperparameters", "all"}
+
+
+def test_a_noise_level_reruns_only_sweeps_and_their_figures(smoke, tmp_path):
+    counts = rerun_counts(tmp_path, lambda c: c["scales"]["smoke"]["robustness"].update(levels=[0.0, 0.3]))
+    assert counts.pop("sweep") == 5 * 2 * 3
+    assert set(counts) <= {"merge_robustness", "fig_robustness", "all"}
+
+
+def test_resaving_a_notebook_reruns_nothing(smoke, tmp_path):
+    notebook = ROOT / "notebooks" / "train.ipynb"
+    original = notebook.read_text()
+    nb = json.loads(original)
+    nb["metadata"]["saved_by"] = "JupyterLab"
+    try:
+        notebook.write_text(json.dumps(nb, indent=1))  # newer mtime, other bytes, same code
+        assert job_counts(snakemake("-n", "--config", "scale=smoke")) == {}
+    finally:
+        notebook.write_text(original)
+
+
+def test_one_target_builds_only_what_it_needs(smoke):
+    figure = "results/smoke/figures/training_gyre.png"
+    out = snakemake("-n", "--forcerun", "fig_training", figure)
+    assert set(job_counts(out)) == {"fig_training"}
