@@ -1,0 +1,361 @@
+"""Agent update / action-selection benchmark (not run in CI).
+
+    python benchmarks/bench_agents.py [--quick-only] [--threads 1] [--batch 256] [--json out.json]
+
+Prints, for every agent at the quick and the paper network sizes (config.yaml's algorithms, the
+quick scale's overrides deep-merged in), with KS dimensions (obs 9, act 8) and batch 256:
+updates per second (fp32 and bf16 autocast), the GEMM FLOPs of one update (counted with
+torch.utils.flop_counter.FlopCounterMode, averaged over a policy-delay cycle), the achieved
+fraction of the float32 GEMM throughput measured in the same run with the same thread count, the
+speed-up over a naive per-member Python loop (separate nn.Linear / HyperNet(n=1) modules and one
+fused Adam per member, the same algorithm) and the latency of act() for one observation.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+import yaml
+from torch import nn
+from torch.utils.flop_counter import FlopCounterMode
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hypember import agents  # noqa: E402
+from hypember.agents import select  # noqa: E402
+from hypember.agents.sunrise import squashed_gaussian  # noqa: E402
+from hypember.nets import HyperNet, PolyL0Actor  # noqa: E402
+
+OBS_DIM, ACT_DIM = 9, 8
+# CPU time of this process (user + system, all its threads) by default: on a shared machine it
+# is far less disturbed by other jobs than wall time; --clock wall switches to wall time.
+CLOCK = time.process_time
+
+
+def deep_merge(base: dict, overlay: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in overlay.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def scale_hparams(cfg: dict, scale: str) -> dict:
+    algos = deep_merge(cfg["algorithms"], cfg["scales"][scale].get("algorithms", {}))
+    return {name: {**cfg["agent_defaults"], **algos[name]} for name in agents.NAMES}
+
+
+# ---------------------------------------------------------------------------- GEMM reference
+def gemm_gflops(threads: int, dtype=torch.float32, n: int = 1024, seconds: float = 0.6) -> float:
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        a, b = torch.randn(n, n, dtype=dtype), torch.randn(n, n, dtype=dtype)
+        for _ in range(3):
+            a @ b
+        best, end = 0.0, CLOCK() + seconds
+        while CLOCK() < end:
+            t = CLOCK()
+            for _ in range(4):
+                a @ b
+            best = max(best, 4 * 2 * n ** 3 / (CLOCK() - t))
+        return best / 1e9
+    finally:
+        torch.set_num_threads(old)
+
+
+# ---------------------------------------------------------------------------- naive reference
+class NaiveMLP(nn.Module):
+    def __init__(self, widths):
+        super().__init__()
+        layers = []
+        for i, (a, b) in enumerate(zip(widths[:-1], widths[1:])):
+            layers.append(nn.Linear(a, b))
+            if i < len(widths) - 2:
+                layers.append(nn.ReLU())
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, x):
+        return self.net(x)
+
+
+class NaiveHyper(nn.Module):
+    """One hypernetwork member (HyperNet with n = 1), called on (B, ...) tensors."""
+
+    def __init__(self, z_dim, x_dim, out_dim, spec):
+        super().__init__()
+        self.net = HyperNet(1, z_dim, x_dim, out_dim, spec)
+
+    def forward(self, z, x):
+        return self.net.apply_generated(self.net.generate(z), x[None, :, None, :])[0, :, 0]
+
+
+def naive_actor(spec, out_dim):
+    """(module, fn(module, obs, sample=False) -> raw outputs (B, out_dim))."""
+    if spec["type"] == "mlp":
+        return NaiveMLP([OBS_DIM, *spec["hidden"], out_dim]), lambda m, obs, sample=False: m(obs)
+    if spec["type"] == "hyper":
+        return NaiveHyper(OBS_DIM, OBS_DIM, out_dim, spec), lambda m, obs, sample=False: m(obs, obs)
+    return PolyL0Actor(1, OBS_DIM, out_dim, spec), lambda m, obs, sample=False: m(obs, sample=sample)[0]
+
+
+def naive_critic(spec):
+    """(module, fn(module, obs, a) -> Q (B,))."""
+    if spec["type"] == "mlp":
+        return (NaiveMLP([OBS_DIM + ACT_DIM, *spec["hidden"], 1]),
+                lambda m, obs, a: m(torch.cat([obs, a], -1))[:, 0])
+    return (NaiveHyper(OBS_DIM, OBS_DIM + ACT_DIM, 1, spec),
+            lambda m, obs, a: m(obs, torch.cat([obs, a], -1))[:, 0])
+
+
+def _adam(module, lr):
+    return torch.optim.Adam(module.parameters(), lr=lr, fused=True)
+
+
+def _loss(kind, q, y):
+    if kind == "huber":
+        return nn.functional.smooth_l1_loss(q, y, reduction="none")
+    return (q - y) ** 2
+
+
+def _soft(target, source, tau):
+    with torch.no_grad():
+        for p, q in zip(target.parameters(), source.parameters()):
+            p.lerp_(q, tau)
+
+
+def _requires_grad(module, flag):
+    for p in module.parameters():
+        p.requires_grad_(flag)
+
+
+class NaiveTD3:
+    """TD3 with a Python loop over the twin critics (separate modules and optimisers)."""
+
+    def __init__(self, hp):
+        self.hp, self.updates = hp, 0
+        self.pi, self.pi_fn = naive_actor(hp["actor"], ACT_DIM)
+        self.pi_t = copy.deepcopy(self.pi)
+        made = [naive_critic(hp["critic"]) for _ in range(2)]
+        self.qs, self.q_fn = [m for m, _ in made], made[0][1]
+        self.q_t = [copy.deepcopy(m) for m in self.qs]
+        self.q_opt = [_adam(m, hp["critic_lr"]) for m in self.qs]
+        self.pi_opt = _adam(self.pi, hp["actor_lr"])
+        self.poly = hp["actor"]["type"] == "poly"
+
+    def update(self, b):
+        hp, qf = self.hp, self.q_fn
+        obs, act, rew, nobs, term = b["obs"], b["action"], b["reward"], b["next_obs"], b["terminated"]
+        with torch.no_grad():
+            na = torch.tanh(self.pi_fn(self.pi_t, nobs))
+            noise = (hp["target_noise"] * torch.randn_like(na)).clamp(-hp["noise_clip"], hp["noise_clip"])
+            na = (na + noise).clamp(-1, 1)
+            tq = torch.min(qf(self.q_t[0], nobs, na), qf(self.q_t[1], nobs, na))
+            y = rew + hp["gamma"] * (1 - term) * tq
+        for m, opt in zip(self.qs, self.q_opt):
+            loss = _loss(hp["critic_loss"], qf(m, obs, act), y).mean()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+        self.updates += 1
+        if self.updates % hp["policy_delay"] == 0:
+            _requires_grad(self.qs[0], False)
+            a = torch.tanh(self.pi_fn(self.pi, obs, sample=self.poly))
+            loss = -qf(self.qs[0], obs, a).mean()
+            if self.poly:
+                loss = loss + self.pi.regularization()
+            self.pi_opt.zero_grad(set_to_none=True)
+            loss.backward()
+            self.pi_opt.step()
+            _requires_grad(self.qs[0], True)
+            _soft(self.pi_t, self.pi, hp["tau"])
+            for m, t in zip(self.qs, self.q_t):
+                _soft(t, m, hp["tau"])
+
+
+class NaiveSunrise:
+    """Ensemble SAC with Python loops over the N members (and N x N for the Bellman weight)."""
+
+    def __init__(self, hp):
+        self.hp, self.updates, n = hp, 0, hp["ensemble_size"]
+        made = [naive_actor(hp["actor"], 2 * ACT_DIM) for _ in range(n)]
+        self.pis, self.pi_fn = [m for m, _ in made], made[0][1]
+        made = [naive_critic(hp["critic"]) for _ in range(n)]
+        self.qs, self.q_fn = [m for m, _ in made], made[0][1]
+        self.q_t = [copy.deepcopy(m) for m in self.qs]
+        self.pi_opt = [_adam(m, hp["actor_lr"]) for m in self.pis]
+        self.q_opt = [_adam(m, hp["critic_lr"]) for m in self.qs]
+        self.log_alpha = [torch.tensor(math.log(hp["init_alpha"]), requires_grad=True)
+                          for _ in range(n)]
+        self.a_opt = [torch.optim.Adam([la], lr=hp["alpha_lr"]) for la in self.log_alpha]
+
+    def _sample(self, i, obs):
+        out = self.pi_fn(self.pis[i], obs)
+        noise = torch.randn(obs.shape[0], ACT_DIM)
+        return squashed_gaussian(out, self.hp["log_std_bounds"], noise)[:2]
+
+    def update(self, b):
+        hp, n, qf = self.hp, self.hp["ensemble_size"], self.q_fn
+        obs, act, rew, nobs, term = b["obs"], b["action"], b["reward"], b["next_obs"], b["terminated"]
+        ys, ws = [], []
+        with torch.no_grad():
+            for i in range(n):
+                na, nlogp = self._sample(i, nobs)
+                tq = torch.stack([qf(self.q_t[j], nobs, na) for j in range(n)])
+                ws.append(select.bellman_weight(select.ensemble_std(tq), hp["bellman_temperature"]))
+                ys.append(rew + hp["gamma"] * (1 - term) * (tq[i] - self.log_alpha[i].exp() * nlogp))
+        for i in range(n):
+            loss = (ws[i] * _loss(hp["critic_loss"], qf(self.qs[i], obs, act), ys[i])).mean()
+            self.q_opt[i].zero_grad(set_to_none=True)
+            loss.backward()
+            self.q_opt[i].step()
+        self.updates += 1
+        if self.updates % hp["policy_delay"] == 0:
+            for i in range(n):
+                _requires_grad(self.qs[i], False)
+                a, logp = self._sample(i, obs)
+                loss = (self.log_alpha[i].detach().exp() * logp - qf(self.qs[i], obs, a)).mean()
+                self.pi_opt[i].zero_grad(set_to_none=True)
+                loss.backward()
+                self.pi_opt[i].step()
+                _requires_grad(self.qs[i], True)
+                aloss = -(self.log_alpha[i] * (logp.detach() - ACT_DIM)).mean()
+                self.a_opt[i].zero_grad(set_to_none=True)
+                aloss.backward()
+                self.a_opt[i].step()
+                _soft(self.q_t[i], self.qs[i], hp["tau"])
+
+
+# ---------------------------------------------------------------------------- measurement
+def make_batch(b: int, seed: int = 0) -> dict:
+    g = torch.Generator().manual_seed(seed)
+    return {"obs": torch.randn(b, OBS_DIM, generator=g),
+            "action": torch.rand(b, ACT_DIM, generator=g) * 2 - 1,
+            "reward": torch.randn(b, generator=g),
+            "next_obs": torch.randn(b, OBS_DIM, generator=g),
+            "terminated": torch.zeros(b)}
+
+
+def time_updates(update, batch, budget: float, min_reps: int = 2) -> float:
+    """Seconds per update: best of repeated timings of an even number of updates."""
+    update(batch)
+    update(batch)
+    t = CLOCK()
+    update(batch)
+    update(batch)
+    per = (CLOCK() - t) / 2
+    k = max(2, 2 * int(budget / max(per, 1e-6) / 6))
+    best = per
+    for _ in range(min_reps if per < 0.5 else 1):
+        t = CLOCK()
+        for _ in range(k):
+            update(batch)
+        best = min(best, (CLOCK() - t) / k)
+    return best
+
+
+def count_flops(update, batch, delay: int) -> float:
+    fc = FlopCounterMode(display=False)
+    with fc:
+        for _ in range(delay):
+            update(batch)
+    return fc.get_total_flops() / delay
+
+
+def act_latency(agent, mode: str, n: int = 100) -> float:
+    obs = np.random.default_rng(0).normal(size=OBS_DIM).astype(np.float32)
+    for _ in range(10):
+        agent.act(obs, mode=mode)
+    times = []
+    for _ in range(n):
+        t = CLOCK()
+        agent.act(obs, mode=mode)
+        times.append(CLOCK() - t)
+    return statistics.median(times)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick-only", action="store_true")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads for the agents (rules use 1)")
+    ap.add_argument("--batch", type=int, default=256)
+    ap.add_argument("--budget", type=float, default=1.5, help="seconds per timing")
+    ap.add_argument("--agents", default=",".join(agents.NAMES))
+    ap.add_argument("--no-naive", action="store_true")
+    ap.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
+                    help="cpu: process CPU time (robust on a shared machine); wall: wall time")
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    obs_space = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32)
+    act_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
+    names = args.agents.split(",")
+
+    g1, g2 = gemm_gflops(1), gemm_gflops(2)
+    gb1 = gemm_gflops(1, torch.bfloat16)
+    gemm = {1: g1, 2: g2}.get(args.threads, g2)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads available; "
+          f"GEMM 1024^3 float32: {g1:.0f} GFLOP/s (1 thread), {g2:.0f} GFLOP/s (2 threads); "
+          f"bfloat16 {gb1:.0f} GFLOP/s (1 thread)")
+    print(f"agents run with {args.threads} thread(s), batch {args.batch}, clock {args.clock}; "
+          f"fractions are of {gemm:.0f} GFLOP/s\n")
+    torch.set_num_threads(args.threads)
+    batch = make_batch(args.batch)
+    rows = []
+    scales = ["quick"] if args.quick_only else ["quick", "paper"]
+    header = (f"{'scale':6} {'agent':11} {'upd/s':>7} {'GFLOP/upd':>9} {'GEMM frac':>9} "
+              f"{'naive upd/s':>11} {'vs naive':>8} {'bf16 upd/s':>10} {'bf16 x':>6} "
+              f"{'act explore':>11} {'act mean':>8} {'act ua':>7}")
+    print(header)
+    print("-" * len(header))
+    for scale in scales:
+        hps = scale_hparams(cfg, scale)
+        for name in names:
+            hp = {**hps[name], "seed": 0, "device": "cpu", "threads": args.threads}
+            agent = agents.make(name, obs_space, act_space, **hp)
+            delay = hp["policy_delay"]
+            flops = count_flops(agent.update, batch, delay)
+            sec = time_updates(agent.update, batch, args.budget)
+            bf = agents.make(name, obs_space, act_space, **{**hp, "precision": "bf16"})
+            sec_bf = time_updates(bf.update, batch, args.budget)
+            naive_sec = math.nan
+            if not args.no_naive:
+                naive = (NaiveSunrise if name in agents.SUNRISE_NAMES else NaiveTD3)(hps[name])
+                naive_sec = time_updates(naive.update, batch, args.budget)
+            lat = {m: act_latency(agent, m) for m in ("explore", "mean")}
+            lat["ua"] = act_latency(agent, "ua") if agent.ensemble else math.nan
+            row = {"scale": scale, "agent": name, "updates_per_s": 1 / sec, "gflop_per_update": flops / 1e9,
+                   "gemm_fraction": flops / sec / 1e9 / gemm, "naive_updates_per_s": 1 / naive_sec,
+                   "speedup_vs_naive": naive_sec / sec, "bf16_updates_per_s": 1 / sec_bf,
+                   "bf16_speedup": sec / sec_bf, **{f"act_{m}_ms": v * 1e3 for m, v in lat.items()}}
+            rows.append(row)
+            print(f"{scale:6} {name:11} {row['updates_per_s']:7.2f} {row['gflop_per_update']:9.2f} "
+                  f"{row['gemm_fraction']:9.2f} {row['naive_updates_per_s']:11.2f} "
+                  f"{row['speedup_vs_naive']:7.2f}x {row['bf16_updates_per_s']:10.2f} "
+                  f"{row['bf16_speedup']:5.2f}x {row['act_explore_ms']:9.2f}ms "
+                  f"{row['act_mean_ms']:6.2f}ms {row['act_ua_ms']:5.2f}ms", flush=True)
+    g1_end = gemm_gflops(1)
+    print(f"\nGEMM float32 1 thread at the end: {g1_end:.0f} GFLOP/s (start {g1:.0f}); a large "
+          f"difference means the machine was shared during the run.")
+    if args.json:
+        args.json.write_text(json.dumps({"gemm_gflops": {"1": g1, "2": g2, "bf16_1": gb1,
+                                                         "1_end": g1_end},
+                                         "threads": args.threads, "batch": args.batch,
+                                         "rows": rows}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,334 @@
+"""What both agent families share: hyperparameter validation, spaces, devices, checkpoints.
+
+No hyperparameter has a default here: every key of config.yaml's `agent_defaults` merged with
+`algorithms[name]` is required; only the runtime keys (device, precision, seed, threads) default.
+"""
+from __future__ import annotations
+
+import contextlib
+import copy
+import math
+
+import numpy as np
+import torch
+
+from ..nets import _is_int, _is_num, check_spec
+
+TD3_NAMES = ("td3", "hyperl", "polyl0_td3")
+SUNRISE_NAMES = ("sunrise", "hypember")
+NAMES = TD3_NAMES + SUNRISE_NAMES
+
+# network types (actor, critic) allowed per agent name
+NETWORKS = {
+    "td3": ("mlp", "mlp"),
+    "hyperl": ("hyper", "hyper"),
+    "polyl0_td3": ("poly", "mlp"),
+    "sunrise": ("mlp", "mlp"),
+    "hypember": ("hyper", "hyper"),
+}
+
+
+def _num(lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
+    def ok(v):
+        if not _is_num(v) or not math.isfinite(v):
+            return False
+        return (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    text = f"a number in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+    return ok, text
+
+
+def _int(lo):
+    return (lambda v: _is_int(v) and v >= lo), f"an int >= {lo}"
+
+
+def _choice(*values):
+    return (lambda v: isinstance(v, str) and v in values), f"one of {list(values)}"
+
+
+COMMON = {
+    "family": _choice("td3", "sunrise"),
+    "gamma": _num(0.0, 1.0),
+    "tau": _num(0.0, 1.0, lo_open=True),
+    "policy_delay": _int(1),
+    "actor": ((lambda v: isinstance(v, dict)), "a network spec dict"),
+    "critic": ((lambda v: isinstance(v, dict)), "a network spec dict"),
+    "critic_loss": _choice("mse", "huber"),
+    "actor_lr": _num(0.0, lo_open=True),
+    "critic_lr": _num(0.0, lo_open=True),
+}
+FAMILY = {
+    "td3": {
+        "explore_noise": _num(0.0),
+        "target_noise": _num(0.0),
+        "noise_clip": _num(0.0),
+    },
+    "sunrise": {
+        "ensemble_size": _int(2),
+        "alpha_lr": _num(0.0),
+        "init_alpha": _num(0.0, lo_open=True),
+        "log_std_bounds": ((lambda v: isinstance(v, (list, tuple)) and len(v) == 2
+                            and all(_is_num(x) and math.isfinite(x) for x in v) and v[0] < v[1]),
+                           "a pair [lo, hi] of numbers with lo < hi"),
+        "ucb_eta": _num(0.0),
+        "bellman_temperature": _num(0.0),
+    },
+}
+RUNTIME = {
+    "device": (_choice("auto", "cpu", "cuda"), "auto"),
+    "precision": (_choice("fp32", "bf16"), "fp32"),
+    "seed": (((lambda v: _is_int(v) and 0 <= v < 2**63), "an int in [0, 2**63)"), 0),
+    "threads": (((lambda v: v is None or (_is_int(v) and v >= 1)), "None or an int >= 1"), None),
+}
+
+
+def validate_hparams(name: str, hparams: dict) -> dict:
+    """The complete, checked hyperparameters of agent `name` (runtime defaults filled in)."""
+    if name not in NAMES:
+        raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
+    family = "td3" if name in TD3_NAMES else "sunrise"
+    keys = {**COMMON, **FAMILY[family]}
+    for key in keys:
+        if key not in hparams:
+            raise ValueError(f"agent {name!r}: hyperparameter '{key}' is missing")
+    for key in hparams:
+        if key not in keys and key not in RUNTIME:
+            raise ValueError(f"agent {name!r}: unknown hyperparameter '{key}' "
+                             f"(allowed: {sorted(keys) + sorted(RUNTIME)})")
+    for key, (ok, allowed) in keys.items():
+        if not ok(hparams[key]):
+            raise ValueError(f"agent {name!r}: hyperparameter '{key}' must be {allowed}, "
+                             f"got {hparams[key]!r}")
+    if hparams["family"] != family:
+        raise ValueError(f"agent {name!r}: hyperparameter 'family' must be {family!r}, "
+                         f"got {hparams['family']!r}")
+    actor_type, critic_type = NETWORKS[name]
+    check_spec(hparams["actor"], "actor", (actor_type,))
+    check_spec(hparams["critic"], "critic", (critic_type,))
+    out = copy.deepcopy(dict(hparams))
+    for key, ((ok, allowed), default) in RUNTIME.items():
+        value = out.setdefault(key, default)
+        if not ok(value):
+            raise ValueError(f"agent {name!r}: hyperparameter '{key}' must be {allowed}, "
+                             f"got {value!r}")
+    return out
+
+
+_ALLOCATOR_TUNED = False
+
+
+def tune_allocator() -> bool:
+    """Keep freed memory in glibc's heap (no mmap/munmap per tensor up to 32 MB, no trimming).
+
+    The ensembles allocate many 1-30 MB activations per update; by default glibc maps and unmaps
+    each one, and every update then pays the page faults of first-touching fresh memory (measured:
+    ReLU forward/backward on (5, 256, 256) 2-3x slower, a quick SUNRISE update about 12 % slower).
+    Process-wide, once, Linux/glibc only; set HYPEMBER_NO_MALLOPT=1 to skip it.
+    """
+    global _ALLOCATOR_TUNED
+    if _ALLOCATOR_TUNED:
+        return True
+    import os
+    import sys
+
+    if not sys.platform.startswith("linux") or os.environ.get("HYPEMBER_NO_MALLOPT"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        m_trim_threshold, m_mmap_threshold = -1, -3
+        ok = libc.mallopt(m_mmap_threshold, 32 * 1024 * 1024) == 1
+        ok = ok and libc.mallopt(m_trim_threshold, 1024 * 1024 * 1024) == 1
+    except (OSError, AttributeError):
+        return False
+    _ALLOCATOR_TUNED = ok
+    return ok
+
+
+def resolve_device(device: str) -> torch.device:
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if device == "cuda" and not torch.cuda.is_available():
+        raise ValueError("hyperparameter 'device' is 'cuda' but no CUDA device is available")
+    return torch.device(device)
+
+
+def _box(space, what: str):
+    import gymnasium as gym
+
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise ValueError(f"{what} must be a 1-D gymnasium Box, got {space!r}")
+    return space
+
+
+class AgentBase:
+    """Spaces, device, precision, RNG, input checks and checkpoints of an agent."""
+
+    family: str = ""
+    ensemble: bool = False
+
+    def __init__(self, name: str, observation_space, action_space, hparams: dict):
+        hp = validate_hparams(name, hparams)
+        self.name, self.hparams = name, hp
+        obs_space = _box(observation_space, "observation_space")
+        act_space = _box(action_space, "action_space")
+        low, high = np.asarray(act_space.low, np.float64), np.asarray(act_space.high, np.float64)
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
+            raise ValueError(f"action_space needs finite bounds with high > low, got {act_space!r}")
+        self.obs_dim, self.act_dim = int(obs_space.shape[0]), int(act_space.shape[0])
+        self._low32, self._high32 = low.astype(np.float32), high.astype(np.float32)
+        if hp["threads"] is not None:
+            torch.set_num_threads(hp["threads"])
+        self.device = resolve_device(hp["device"])
+        if self.device.type == "cpu":
+            tune_allocator()
+        self.bf16 = hp["precision"] == "bf16"
+        self.center = torch.as_tensor((high + low) / 2, dtype=torch.float32, device=self.device)
+        self.scale = torch.as_tensor((high - low) / 2, dtype=torch.float32, device=self.device)
+        # initialisation draws from a CPU generator (same weights on every device), sampling
+        # (exploration, target smoothing, SAC noise, L0 gates) from the agent's own generator
+        self.init_generator = torch.Generator().manual_seed(hp["seed"])
+        self.generator = torch.Generator(device=self.device).manual_seed(hp["seed"] + 1)
+        self.updates = 0
+
+    # ---- helpers ---------------------------------------------------------------------------
+    def autocast(self):
+        if self.bf16:
+            return torch.autocast(self.device.type, dtype=torch.bfloat16)
+        return contextlib.nullcontext()
+
+    def randn(self, *shape) -> torch.Tensor:
+        return torch.randn(shape, generator=self.generator, device=self.device)
+
+    def to_env(self, a_unit: torch.Tensor) -> np.ndarray:
+        a = (self.center + self.scale * a_unit.float()).cpu().numpy().astype(np.float32)
+        return np.clip(a, self._low32, self._high32)
+
+    def to_unit(self, a_env: torch.Tensor) -> torch.Tensor:
+        return ((a_env - self.center) / self.scale).clamp(-1.0, 1.0)
+
+    def _tensor(self, x, what: str, shape: tuple) -> torch.Tensor:
+        t = torch.as_tensor(x, dtype=torch.float32, device=self.device)
+        if t.dim() != len(shape) or any(s is not None and d != s for d, s in zip(t.shape, shape)):
+            want = "(" + ", ".join("batch" if s is None else str(s) for s in shape) + ")"
+            raise ValueError(f"agent {self.name!r}: {what} must have shape {want}, "
+                             f"got {tuple(t.shape)}")
+        return t
+
+    def _obs(self, obs):
+        arr = np.asarray(obs) if not isinstance(obs, torch.Tensor) else obs
+        single = arr.ndim == 1
+        t = self._tensor(arr[None] if single else arr, "obs", (None, self.obs_dim))
+        return t, single
+
+    def _batch(self, batch: dict):
+        need = ("obs", "action", "reward", "next_obs", "terminated")
+        for key in need:
+            if key not in batch:
+                raise ValueError(f"agent {self.name!r}: update batch lacks '{key}'")
+        obs = self._tensor(batch["obs"], "batch['obs']", (None, self.obs_dim))
+        b = obs.shape[0]
+        act = self._tensor(batch["action"], "batch['action']", (b, self.act_dim))
+        rew = self._tensor(batch["reward"], "batch['reward']", (b,))
+        nobs = self._tensor(batch["next_obs"], "batch['next_obs']", (b, self.obs_dim))
+        term = self._tensor(batch["terminated"], "batch['terminated']", (b,))
+        return obs, self.to_unit(act), rew, nobs, term
+
+    def critic_loss(self, q: torch.Tensor, y: torch.Tensor, w: torch.Tensor | None = None):
+        """q, y (members, B) -> sum over members of the (weighted) batch mean of MSE or Huber."""
+        if self.hparams["critic_loss"] == "huber":
+            err = torch.nn.functional.smooth_l1_loss(q, y, reduction="none", beta=1.0)
+        else:
+            err = (q - y).pow(2)
+        if w is not None:
+            err = w * err
+        return err.mean(-1).sum()
+
+    # ---- checkpoints -----------------------------------------------------------------------
+    def _parts(self) -> dict:
+        """name -> nn.Module | torch.optim.Optimizer | torch.Tensor to checkpoint."""
+        raise NotImplementedError
+
+    def header(self) -> dict:
+        return {"name": self.name, "obs_dim": self.obs_dim, "act_dim": self.act_dim,
+                "hparams": copy.deepcopy(self.hparams)}
+
+    def state_dict(self) -> dict:
+        parts = {}
+        for key, part in self._parts().items():
+            parts[key] = part.detach().clone() if isinstance(part, torch.Tensor) else part.state_dict()
+        return copy.deepcopy({"header": self.header(), **parts, "updates": self.updates,
+                              "rng": self.generator.get_state()})
+
+    def load_state_dict(self, sd: dict) -> None:
+        """Restore everything; any mismatch raises ValueError before anything is modified."""
+        if not isinstance(sd, dict) or "header" not in sd:
+            raise ValueError(f"agent {self.name!r}: not an agent checkpoint (no 'header')")
+        head = sd["header"]
+        if head.get("name") != self.name:
+            raise ValueError(f"checkpoint is of agent {head.get('name')!r}, this agent is {self.name!r}")
+        for key in ("obs_dim", "act_dim"):
+            if head.get(key) != getattr(self, key):
+                raise ValueError(f"agent {self.name!r}: checkpoint {key} is {head.get(key)}, "
+                                 f"this agent has {getattr(self, key)}")
+        mine, theirs = self.hparams, head.get("hparams", {})
+        diff = sorted(k for k in set(mine) | set(theirs)
+                      if k not in RUNTIME and mine.get(k) != theirs.get(k))
+        if diff:
+            raise ValueError(f"agent {self.name!r}: checkpoint hyperparameters differ in {diff}: "
+                             + ", ".join(f"{k}: checkpoint {theirs.get(k)!r} vs {mine.get(k)!r}"
+                                         for k in diff))
+        parts = self._parts()
+        for key, part in parts.items():
+            if key not in sd:
+                raise ValueError(f"agent {self.name!r}: checkpoint lacks '{key}'")
+            if isinstance(part, torch.nn.Module):
+                want = {k: tuple(v.shape) for k, v in part.state_dict().items()}
+                got = {k: tuple(v.shape) for k, v in sd[key].items()}
+                if want != got:
+                    bad = sorted(k for k in set(want) | set(got) if want.get(k) != got.get(k))
+                    raise ValueError(f"agent {self.name!r}: checkpoint '{key}' has other shapes: "
+                                     + ", ".join(f"{k} {got.get(k)} vs {want.get(k)}" for k in bad[:5]))
+            elif isinstance(part, torch.Tensor):
+                if tuple(sd[key].shape) != tuple(part.shape):
+                    raise ValueError(f"agent {self.name!r}: checkpoint '{key}' has shape "
+                                     f"{tuple(sd[key].shape)}, expected {tuple(part.shape)}")
+        for key in ("updates", "rng"):
+            if key not in sd:
+                raise ValueError(f"agent {self.name!r}: checkpoint lacks '{key}'")
+        for key, part in parts.items():
+            if isinstance(part, torch.Tensor):
+                with torch.no_grad():
+                    part.copy_(sd[key])
+            else:
+                part.load_state_dict(copy.deepcopy(sd[key]))
+        self.updates = int(sd["updates"])
+        self.generator.set_state(sd["rng"].cpu() if isinstance(sd["rng"], torch.Tensor) else sd["rng"])
+
+    # ---- interface -------------------------------------------------------------------------
+    def act(self, obs, mode: str = "explore", lam: float = 0.25) -> np.ndarray:
+        raise NotImplementedError
+
+    def update(self, batch: dict) -> dict:
+        raise NotImplementedError
+
+    def q_values(self, obs, actions) -> np.ndarray:
+        raise NotImplementedError
+
+
+def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
+    with torch.no_grad():
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+
+def make_adam(params, lr: float, device: torch.device) -> torch.optim.Adam:
+    params = list(params)
+    try:
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except (RuntimeError, TypeError):  # fused unsupported on this device/build
+        return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
+def set_requires_grad(module: torch.nn.Module, flag: bool) -> None:
+    for p in module.parameters():
+        p.requires_grad_(flag)
