@@ -10,7 +10,7 @@ configfile: "config.yaml"
 
 # Validate the whole config and the chosen scale before any job is scheduled.
 CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA)
-hc.check_envs(CFG)
+hc.check(CFG)
 R = f"results/{CFG['scale']}"
 
 include: "workflow/rules/common.smk"

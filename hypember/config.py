@@ -103,12 +103,19 @@ def load(path: str | Path = "config.yaml", scale: str | None = None) -> dict:
     return resolve(yaml.safe_load(path.read_text()), scale, root / SCHEMA)
 
 
-def check_envs(config: dict) -> None:
-    """Build every environment once so a bad env kwarg fails before any job starts."""
+def check(config: dict) -> None:
+    """What the schema cannot see, checked by the code that will use it, before any job starts:
+    every environment is built once and every algorithm's hyperparameters are validated."""
     import gymnasium as gym
 
     import hypember  # noqa: F401  (registers the ids)
+    from hypember.agents.common import validate_hparams
 
+    for algo in config["algorithms"]:
+        try:
+            validate_hparams(algo, agent_hparams(config, algo, seed=0))
+        except ValueError as err:
+            raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
     for name, env in config["envs"].items():
         for kwargs in (env["kwargs"], {**env["kwargs"], **env["eval_kwargs"]}):
             try:

@@ -131,5 +131,5 @@ def test_resaving_a_notebook_reruns_nothing(smoke, tmp_path):
 
 def test_one_target_builds_only_what_it_needs(smoke):
     figure = "results/smoke/figures/training_gyre.png"
-    out = snakemake("-n", "--forcerun", "fig_training", figure)
+    out = snakemake("-n", figure, "--config", "scale=smoke", "--forcerun", "fig_training")
     assert set(job_counts(out)) == {"fig_training"}

@@ -5,9 +5,12 @@ def case_model(wildcards):
     return f"{R}/train/{wildcards.env}/{wildcards.algo}/seed{SEEDS[0]}.pt"
 
 
-def case_parameters(wildcards, input, output):
+CASE = f"{R}/cases/{{env}}/{{algo}}.nc"
+
+
+def case_parameters(wildcards):
     job = hc.case_job(CFG, wildcards.env, wildcards.algo)
-    return parameters(job=job, model=input.model, output=output[0])
+    return parameters(job=job, model=case_model(wildcards), output=CASE.format(**wildcards))
 
 
 rule cases:
@@ -15,7 +18,7 @@ rule cases:
         notebook=ancient("notebooks/cases.ipynb"),
         model=case_model,
     output:
-        f"{R}/cases/{{env}}/{{algo}}.nc",
+        CASE,
     log:
         notebook=f"{R}/logs/cases/{{env}}/{{algo}}.ipynb",
         text=f"{R}/logs/cases/{{env}}/{{algo}}.log",
@@ -34,7 +37,7 @@ rule merge_cases:
     input:
         lambda w: expand(f"{R}/cases/{w.env}/{{algo}}.nc", algo=CFG["cases"][w.env]["algos"]),
     output:
-        f"{R}/cubes/cases_{{env}}.nc",
+        f"{R}/cubes/cases_{{env}}.nc"  # CUBES["cases_<env>"],
     run:
         from hypember import cube
 

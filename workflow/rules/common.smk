@@ -5,6 +5,7 @@ ENVS = list(CFG["envs"])
 ALGOS = list(CFG["algorithms"])
 SEEDS = CFG["training"]["seeds"]
 SCENARIOS = CFG["robustness"]["scenarios"]
+CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f"cases_{e}" for e in ENVS))}
 
 wildcard_constraints:
     env="|".join(ENVS),

@@ -5,18 +5,15 @@ CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
 ENSEMBLES = [a for a in ALGOS if CFG["algorithms"][a]["family"] == "sunrise"]
 
 
-def figure_parameters(*inputs, **extra):
-    """Papermill parameters of a figure notebook: its input cubes, the output folders, `extra`."""
-    def params(wildcards, input):
-        return parameters(**{k: input[k] for k in inputs}, figures=FIG, tables=TAB,
-                          scale=CFG["scale"], **extra)
-    return params
+def figure_parameters(**inputs):
+    """Papermill parameters of a figure notebook: its inputs, the output folders and the scale."""
+    return parameters(**inputs, figures=FIG, tables=TAB, scale=CFG["scale"])
 
 
 rule fig_training:
     input:
         notebook=ancient("notebooks/fig_training.ipynb"),
-        training=f"{R}/cubes/training.nc",
+        training=CUBES["training"],
     output:
         expand(f"{FIG}/training_{{env}}.png", env=ENVS),
         expand(f"{TAB}/training_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
@@ -24,7 +21,7 @@ rule fig_training:
         notebook=f"{R}/notebooks/fig_training.ipynb",
         text=f"{R}/logs/figures/fig_training.log",
     params:
-        papermill=figure_parameters("training"),
+        papermill=figure_parameters(training=CUBES["training"]),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
     retries: 1
@@ -35,7 +32,7 @@ rule fig_training:
 rule fig_robustness:
     input:
         notebook=ancient("notebooks/fig_robustness.ipynb"),
-        robustness=f"{R}/cubes/robustness.nc",
+        robustness=CUBES["robustness"],
     output:
         expand(f"{FIG}/robustness_{{env}}_{{scenario}}.png", env=ENVS, scenario=SCENARIOS),
         expand(f"{FIG}/lambda_ablation_{{env}}.png", env=ENVS) if ENSEMBLES else [],
@@ -45,7 +42,8 @@ rule fig_robustness:
         notebook=f"{R}/notebooks/fig_robustness.ipynb",
         text=f"{R}/logs/figures/fig_robustness.log",
     params:
-        papermill=figure_parameters("robustness", headline=hc.ua_name(CFG["robustness"]["headline_lambda"])),
+        papermill=figure_parameters(robustness=CUBES["robustness"],
+                                    headline=hc.ua_name(CFG["robustness"]["headline_lambda"])),
         code=code_hash("notebooks/fig_robustness.ipynb"),
     threads: 1
     retries: 1
@@ -56,8 +54,8 @@ rule fig_robustness:
 rule fig_cases:
     input:
         notebook=ancient("notebooks/fig_cases.ipynb"),
-        cases_ks=f"{R}/cubes/cases_ks.nc",
-        cases_gyre=f"{R}/cubes/cases_gyre.nc",
+        cases_ks=CUBES["cases_ks"],
+        cases_gyre=CUBES["cases_gyre"],
     output:
         expand(f"{FIG}/ks_case_{{algo}}.png", algo=CASE_ALGOS["ks"]),
         f"{FIG}/gyre_cases.png",
@@ -67,7 +65,7 @@ rule fig_cases:
         notebook=f"{R}/notebooks/fig_cases.ipynb",
         text=f"{R}/logs/figures/fig_cases.log",
     params:
-        papermill=figure_parameters("cases_ks", "cases_gyre"),
+        papermill=figure_parameters(cases_ks=CUBES["cases_ks"], cases_gyre=CUBES["cases_gyre"]),
         code=code_hash("notebooks/fig_cases.ipynb"),
     threads: 1
     retries: 1
@@ -85,8 +83,8 @@ rule hyperparameters:
         notebook=f"{R}/notebooks/hyperparameters.ipynb",
         text=f"{R}/logs/figures/hyperparameters.log",
     params:
-        papermill=lambda w: parameters(scale=CFG["scale"], tables=TAB,
-                                       config_digest=hc.digest(CFG["algorithms"])),
+        papermill=parameters(scale=CFG["scale"], tables=TAB,
+                             config={k: CFG[k] for k in ("training", "agent_defaults", "algorithms")}),
         code=code_hash("notebooks/hyperparameters.ipynb"),
     threads: 1
     retries: 1

@@ -2,17 +2,21 @@
 # evaluation episodes of a job batched into one vector environment).
 
 
-def sweep_parameters(wildcards, input, output):
+def sweep_parameters(wildcards):
     job = hc.sweep_job(CFG, wildcards.env, wildcards.algo, int(wildcards.seed), wildcards.scenario)
-    return parameters(job=job, model=input.model, output=output[0])
+    return parameters(job=job, model=TRAIN.format(**wildcards) + ".pt",
+                      output=SWEEP.format(**wildcards))
+
+
+SWEEP = f"{R}/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.nc"
 
 
 rule sweep:
     input:
         notebook=ancient("notebooks/sweep.ipynb"),
-        model=f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.pt",
+        model=f"{TRAIN}.pt",
     output:
-        f"{R}/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.nc",
+        SWEEP,
     log:
         notebook=f"{R}/logs/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.ipynb",
         text=f"{R}/logs/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.log",
@@ -32,7 +36,7 @@ rule merge_robustness:
         expand(f"{R}/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.nc",
                env=ENVS, algo=ALGOS, seed=SEEDS, scenario=SCENARIOS),
     output:
-        f"{R}/cubes/robustness.nc",
+        CUBES["robustness"],
     run:
         from hypember import cube
 

@@ -1,20 +1,25 @@
 # One training run per algorithm x environment x seed.
 
 
-def train_parameters(wildcards, output):
+TRAIN = f"{R}/train/{{env}}/{{algo}}/seed{{seed}}"
+
+
+def train_parameters(wildcards):
+    # a function of the wildcards only: Snakemake records such params and reruns when they change
     job = hc.train_job(CFG, wildcards.env, wildcards.algo, int(wildcards.seed))
+    run = TRAIN.format(**wildcards)
     # The checkpoint lives outside the declared outputs (Snakemake deletes those on failure) and
     # is named by the job's config hash, so a changed config never resumes a stale run.
     resume_from = f"{R}/checkpoints/{wildcards.env}/{wildcards.algo}/seed{wildcards.seed}-{hc.digest(job)}.pt"
-    return parameters(job=job, curve=output.curve, model=output.model, checkpoint=resume_from)
+    return parameters(job=job, curve=f"{run}.nc", model=f"{run}.pt", checkpoint=resume_from)
 
 
 rule train:
     input:
         notebook=ancient("notebooks/train.ipynb"),
     output:
-        curve=f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.nc",
-        model=f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.pt",
+        curve=f"{TRAIN}.nc",
+        model=f"{TRAIN}.pt",
     log:
         notebook=f"{R}/logs/train/{{env}}/{{algo}}/seed{{seed}}.ipynb",
         text=f"{R}/logs/train/{{env}}/{{algo}}/seed{{seed}}.log",
@@ -33,7 +38,7 @@ rule merge_training:
     input:
         expand(f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.nc", env=ENVS, algo=ALGOS, seed=SEEDS),
     output:
-        f"{R}/cubes/training.nc",
+        CUBES["training"],
     run:
         from hypember import cube
 
