@@ -149,14 +149,14 @@ scales:
   quick:
     training:
       seeds: [0, 1, 2]
-      episodes: {ks: 60, gyre: 150}
+      episodes: {ks: 50, gyre: 120}
       warmup_episodes: 5
       updates_per_episode: 100
     algorithms:
       sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4}
-      hypember: {actor: {trunk: [256], blocks: 0, generated: [64]}, critic: {trunk: [256], blocks: 0, generated: [64]},
+      hypember: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
                  actor_lr: 1.0e-4, critic_lr: 3.0e-4}
-      hyperl: {actor: {trunk: [256], blocks: 0, generated: [64]}, critic: {trunk: [256], blocks: 0, generated: [64]},
+      hyperl: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
                actor_lr: 1.0e-4, critic_lr: 3.0e-4}
     robustness: {episodes: 10}
   smoke:
