@@ -178,6 +178,6 @@ scales:
       polyl0_td3: {critic: {hidden: [32, 32]}}
       sunrise: {ensemble_size: 3, actor: {hidden: [32, 32]}, critic: {hidden: [32, 32]}}
       hypember: {ensemble_size: 3, actor: {trunk: [32], blocks: 0, generated: [16]}, critic: {trunk: [32], blocks: 0, generated: [16]}}
-    robustness: {levels: [0.0, 0.2, 0.4], episodes: 2, lambdas: [0.0, 0.25]}
+    robustness: {scenarios: [measurement, combined], levels: [0.0, 0.2, 0.4], episodes: 2, lambdas: [0.0, 0.25]}
     cases:
       gyre: {q_grid: 5}

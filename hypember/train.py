@@ -29,6 +29,9 @@ LOSSES = ("critic_loss", "actor_loss")  # always logged (NaN in warm-up), whatev
 CHECKPOINT_FORMAT = 1
 
 
+RESTART = "delete it to start the run over (in the pipeline: rerun rule train for this run)"
+
+
 class CheckpointError(RuntimeError):
     """A checkpoint that cannot be used for this run; the message names the file."""
 
@@ -88,12 +91,12 @@ def _load(path, header):
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as err:
-        raise CheckpointError(f"{path}: unreadable checkpoint ({err}); delete it to start over") from err
+        raise CheckpointError(f"{path}: unreadable checkpoint ({err}); {RESTART}") from err
     if not isinstance(state, dict) or state.get("header") != header:
         theirs = state.get("header", {}) if isinstance(state, dict) else {}
         diff = sorted(k for k in header if theirs.get(k) != header[k])
         raise CheckpointError(f"{path}: checkpoint belongs to another run (differs in {diff}); "
-                              f"delete it to start over")
+                              f"{RESTART}")
     return state
 
 
@@ -134,12 +137,12 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
         state = _load(checkpoint, header)
         if state["episode"] > episodes:
             raise CheckpointError(f"{checkpoint}: holds {state['episode']} episodes, more than the "
-                                  f"{episodes} asked for; delete it to start over")
+                                  f"{episodes} asked for; {RESTART}")
         try:
             agent.load_state_dict(state["agent"])
             replay.load_state_dict(state["replay"])
         except (ValueError, KeyError, RuntimeError) as err:
-            raise CheckpointError(f"{checkpoint}: does not fit this agent ({err}); delete it to start over") from err
+            raise CheckpointError(f"{checkpoint}: does not fit this agent ({err}); {RESTART}") from err
         rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
         env_rng = np.random.default_rng()

@@ -5,32 +5,18 @@ these tests run before the notebooks are validated (pytest's testpaths order: te
 """
 import copy
 import json
-import re
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 import xarray as xr
 import yaml
 
+from conftest import ROOT, job_counts, run_snakemake
 from hypember import config as hc
-
-ROOT = hc.project_root()
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "--cores", "2"]
 
 
 def snakemake(*args, check=True):
-    done = subprocess.run([*SNAKEMAKE, *args], cwd=ROOT, capture_output=True, text=True)
-    if check and done.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}")
+    done = run_snakemake(ROOT, *args, check=check)
     return done.stdout + done.stderr
-
-
-def job_counts(dry_run_output):
-    """{rule: count} from the 'Job stats' table of a dry run (empty when nothing is to be done)."""
-    table = dry_run_output.split("Job stats:")[-1] if "Job stats:" in dry_run_output else ""
-    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M) if m[1] != "total"}
 
 
 def test_paper_scale_dag_has_the_expected_jobs():
@@ -56,10 +42,9 @@ def test_bad_config_fails_before_any_job(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def smoke():
-    """Run the whole smoke pipeline once (from whatever state results/smoke is in)."""
-    snakemake("--config", "scale=smoke")
-    return ROOT / "results" / "smoke"
+def smoke(local_smoke):
+    """The whole smoke pipeline, run once for the session (conftest.local_smoke) in the project."""
+    return local_smoke.results
 
 
 def test_smoke_pipeline_builds_every_cube_figure_and_table(smoke):
@@ -103,9 +88,13 @@ def test_up_to_date_pipeline_reruns_nothing(smoke):
     assert job_counts(snakemake("-n", "--config", "scale=smoke")) == {}
 
 
+SMOKE_SCENARIOS = len(hc.load(scale="smoke")["robustness"]["scenarios"])
+
+
 def test_one_learning_rate_reruns_only_that_algorithm(smoke, tmp_path):
     counts = rerun_counts(tmp_path, lambda c: c["algorithms"]["td3"].update(actor_lr=1e-3))
-    assert counts.pop("train") == 2 and counts.pop("sweep") == 2 * 3   # td3 x envs (x scenarios)
+    assert counts.pop("train") == 2                     # td3 x envs
+    assert counts.pop("sweep") == 2 * SMOKE_SCENARIOS   # ... x scenarios
     assert "cases" not in counts                                        # td3 has no fixed case
     assert set(counts) <= {"merge_training", "merge_robustness", "fig_training", "fig_robustness",
                            "hyperparameters", "all"}
@@ -113,7 +102,7 @@ def test_one_learning_rate_reruns_only_that_algorithm(smoke, tmp_path):
 
 def test_a_noise_level_reruns_only_sweeps_and_their_figures(smoke, tmp_path):
     counts = rerun_counts(tmp_path, lambda c: c["scales"]["smoke"]["robustness"].update(levels=[0.0, 0.3]))
-    assert counts.pop("sweep") == 5 * 2 * 3
+    assert counts.pop("sweep") == 5 * 2 * SMOKE_SCENARIOS
     assert set(counts) <= {"merge_robustness", "fig_robustness", "all"}
 
 
