@@ -312,8 +312,17 @@ class AgentBase:
     def update(self, batch: dict) -> dict:
         raise NotImplementedError
 
+    @torch.no_grad()
     def q_values(self, obs, actions) -> np.ndarray:
-        raise NotImplementedError
+        """Every critic's Q(obs, actions), (members, batch): the N ensemble critics or TD3's twins;
+        actions in env bounds."""
+        o, single = self._obs(obs)
+        a = np.asarray(actions) if not isinstance(actions, torch.Tensor) else actions
+        a = self._tensor(a[None] if a.ndim == 1 else a, "actions", (o.shape[0], self.act_dim))
+        with self.autocast():
+            q = self.critic(o, self.to_unit(a)[None, None])[:, 0].float()
+        q = q.cpu().numpy()
+        return q[:, 0] if single else q
 
 
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:

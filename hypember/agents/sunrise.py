@@ -116,17 +116,6 @@ class SunriseAgent(AgentBase):
         return out[0] if single else out
 
     @torch.no_grad()
-    def q_values(self, obs, actions) -> np.ndarray:
-        """Every critic's Q(obs, actions), (N, batch); actions in env bounds."""
-        o, single = self._obs(obs)
-        a = np.asarray(actions) if not isinstance(actions, torch.Tensor) else actions
-        a = self._tensor(a[None] if a.ndim == 1 else a, "actions", (o.shape[0], self.act_dim))
-        with self.autocast():
-            q = self.critic(o, self.to_unit(a)[None, None])[:, 0].float()
-        q = q.cpu().numpy()
-        return q[:, 0] if single else q
-
-    @torch.no_grad()
     def targets(self, rew, nobs, term):
         """Bellman targets y (N, B) and confidence weights w (N, B) of a batch (tensors)."""
         hp = self.hparams

@@ -70,17 +70,6 @@ class TD3Agent(AgentBase):
         return out[0] if single else out
 
     @torch.no_grad()
-    def q_values(self, obs, actions) -> np.ndarray:
-        """The twin critics' Q(obs, actions), (2, batch); actions in env bounds."""
-        o, single = self._obs(obs)
-        a = np.asarray(actions)
-        a = self._tensor(a[None] if a.ndim == 1 else a, "actions", (o.shape[0], self.act_dim))
-        with self.autocast():
-            q = self.critic(o, self.to_unit(a)[None, None])[:, 0].float()
-        q = q.cpu().numpy()
-        return q[:, 0] if single else q
-
-    @torch.no_grad()
     def targets(self, rew, nobs, term):
         """TD3 targets y (B,): twin-min over the target critics with target policy smoothing."""
         hp = self.hparams
