@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 import xarray as xr
-from tqdm.auto import tqdm
+from tqdm import tqdm  # a text bar on a terminal; notebooks get log lines instead
 
 from hypember import agents
 from hypember import config as config_lib

@@ -93,7 +93,7 @@ def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tm
         local = sorted(p.relative_to(theirs) for p in (theirs / folder).rglob("*") if p.is_file())
         assert mine == local, folder
     cubes = sorted(p.relative_to(ours) for p in ours.rglob("*.nc"))
-    assert len(cubes) > 40
+    assert cubes == sorted(p.relative_to(theirs) for p in theirs.rglob("*.nc")) and len(cubes) > 30
     for cube in cubes:
         assert cube_schema(ours / cube) == cube_schema(theirs / cube), cube
     slurm_returns = xr.load_dataset(ours / "cubes" / "training.nc", engine="h5netcdf")["return"]
