@@ -5,9 +5,10 @@ CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
 ENSEMBLES = [a for a in ALGOS if CFG["algorithms"][a]["family"] == "sunrise"]
 
 
-def figure_parameters(**inputs):
-    """Papermill parameters of a figure notebook: its inputs, the output folders and the scale."""
-    return parameters(**inputs, figures=FIG, tables=TAB, scale=CFG["scale"])
+def figure_parameters(**values):
+    """Papermill parameters of a figure notebook: its inputs and settings, the output folders and
+    the scale."""
+    return parameters(**values, figures=FIG, tables=TAB, scale=CFG["scale"])
 
 
 rule fig_training:
@@ -65,7 +66,9 @@ rule fig_cases:
         notebook=f"{R}/notebooks/fig_cases.ipynb",
         text=f"{R}/logs/figures/fig_cases.log",
     params:
-        papermill=figure_parameters(cases_ks=CUBES["cases_ks"], cases_gyre=CUBES["cases_gyre"]),
+        papermill=figure_parameters(cases_ks=CUBES["cases_ks"], cases_gyre=CUBES["cases_gyre"],
+                                    gyre_case={k: v for k, v in CFG["cases"]["gyre"]["reset"].items() if k != "seed"},
+                                    gyre_A=CFG["envs"]["gyre"]["kwargs"]["A"]),
         code=code_hash("notebooks/fig_cases.ipynb"),
     threads: 1
     retries: 1
