@@ -20,14 +20,14 @@ def snakemake(*args, check=True):
 
 
 def test_paper_scale_dag_has_the_expected_jobs():
-    counts = job_counts(snakemake("-n", "--config", "scale=paper"))
+    counts = job_counts(snakemake("-n", "--forceall", "--config", "scale=paper"))
     assert counts["train"] == 5 * 2 * 5        # algorithms x environments x seeds
     assert counts["sweep"] == 5 * 2 * 5 * 3    # ... x scenarios
     assert counts["cases"] == 2 * 3 and counts["merge_cases"] == 2
 
 
 def test_quick_scale_dry_run_is_clean():
-    counts = job_counts(snakemake("-n", "--config", "scale=quick"))
+    counts = job_counts(snakemake("-n", "--forceall", "--config", "scale=quick"))
     assert counts["train"] == 5 * 2 * 3
 
 
