@@ -17,6 +17,7 @@ envs:
       dt: 0.1
       substeps: 15
       frameskip: 2
+      max_courant: 0.5              # finer substeps where h max|y| k_max would exceed it (never on the attractor)
       burn_in: 100.0
       max_steps: 999
       n_actuators: 8
@@ -42,7 +43,7 @@ envs:
       omega_range: [0.5, 2.0943951023931953]
       x_range: [0.1, 1.9]
       y_range: [0.1, 0.9]
-    eval_kwargs: {}
+    eval_kwargs: {max_steps: 801}       # evaluation always runs the full episode
 
 training:
   seeds: [0, 1, 2, 3, 4]
@@ -147,6 +148,10 @@ cases:
 scales:
   paper: {}
   quick:
+    # Training episodes of the gyre are cut to 200 steps (truncation bootstraps; a straight line
+    # reaches any target in about 50): an early policy that flies off then stays within reach.
+    envs:
+      gyre: {kwargs: {max_steps: 200}}
     training:
       seeds: [0, 1, 2]
       episodes: {ks: 50, gyre: 120}
@@ -162,7 +167,7 @@ scales:
   smoke:
     envs:
       ks: {kwargs: {max_steps: 60, burn_in: 20.0}}
-      gyre: {kwargs: {max_steps: 60}}
+      gyre: {kwargs: {max_steps: 60}, eval_kwargs: {max_steps: 60}}
     training:
       seeds: [0]
       episodes: {ks: 3, gyre: 3}

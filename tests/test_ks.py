@@ -144,7 +144,7 @@ def test_vec_same_seed_same_episodes_and_options_pin():
     obs3, info3 = venv.reset(seed=3, options={"mu": np.full(4, 0.175), "u0": u0})
     np.testing.assert_array_equal(info3["mu"], 0.175)
     np.testing.assert_allclose(obs3[:, 8], 0.175, rtol=1e-6)
-    direct = venv.solver.advance(u0, 0.175 * venv._g_mu, calls=10)
+    direct = venv.solver.advance_stable(u0, 0.175 * venv.mu_shape, calls=10)
     np.testing.assert_array_equal(venv.state, direct)  # u0 starts the burn-in
     grid = make_vec("ks", 200, burn_in=0.0)
     _, info = grid.reset(seed=0)
@@ -192,12 +192,51 @@ def test_episode_returns_match_protocol_ranges():
     assert np.all((-120 < total[4:]) & (total[4:] < -10)) and -50 <= total[4:].mean() <= -25, total
 
 
+def test_one_signed_actuation_drifts_the_mean_exactly_and_stays_finite():
+    """All actuators at +1 (or -1) raise the mean by 0.25 per time unit without bound; at |y| ~ 25
+    the fixed 15 substeps break the advection's stability limit, the refined substeps do not."""
+    venv = make_vec("ks", 2)
+    obs, _ = venv.reset(seed=0, options={"mu": np.array([0.0, 0.2])})
+    start = venv.state.mean(axis=1)
+    sign = np.array([[1.0], [-1.0]])
+    for _ in range(999):
+        obs, reward, _, _, _ = venv.step(np.repeat(sign, 8, axis=1))
+    drift = 999 * venv.frameskip * 0.1 * venv.kernels.sum(axis=0).mean()
+    np.testing.assert_allclose(venv.state.mean(axis=1) - start, sign[:, 0] * drift, rtol=1e-9)
+    assert drift > 45 and np.isfinite(venv.state).all()
+    fixed = make_vec("ks", 1, max_courant=np.inf)
+    fixed.reset(seed=0, options={"mu": np.array([0.0])})
+    with np.errstate(all="ignore"), pytest.raises(FloatingPointError):
+        for _ in range(999):
+            fixed.step(np.ones((1, 8)))
+
+
+def test_refined_substeps_are_accurate_and_per_env():
+    """Far from the attractor (mean 20, reward about -400 a step) the refinement is for stability:
+    the fluctuations stay within 10 % of a uniformly 8x finer solution over 2 time units (the mean
+    is exact), and a row's result does not depend on the other rows of the batch."""
+    rng = np.random.default_rng(0)
+    y = 20.0 + rng.normal(0, 1.0, (1, N))
+    forcing = np.full((1, N), 0.1)
+    coarse = KSSolver(L, N, 0.1, 15)
+    assert coarse.courant(y)[0] > coarse.max_courant
+    fine = KSSolver(L, N, 0.1, 120, max_courant=np.inf)
+    ref = fine.advance(y, fine.forcing_term(forcing), calls=20)
+    got = coarse.advance_stable(y, forcing, calls=20)
+    assert np.linalg.norm(got - ref) / np.linalg.norm(ref - ref.mean()) < 0.1
+    calm = rng.normal(0, 1.0, (1, N))
+    both = coarse.advance_stable(np.concatenate([calm, y]), np.concatenate([forcing, forcing]), 20)
+    np.testing.assert_allclose(both[0], coarse.advance_stable(calm, forcing, 20)[0], atol=1e-12)
+    np.testing.assert_allclose(both[1], got[0], atol=1e-12)  # equal up to BLAS round-off
+
+
 # --------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("kwargs, name", [
     ({"dt": 0.0}, "dt"), ({"substeps": 0}, "substeps"), ({"burn_in": 0.05}, "burn_in"),
     ({"mu_sampling": "gauss"}, "mu_sampling"), ({"mu_range": (0.3, 0.1)}, "mu_range"),
     ({"mu_grid": (-0.5, 0.5, 0.1)}, "mu_grid"), ({"ic_indices": (40, 4)}, "ic_indices"),
     ({"n_grid": 63}, "n_grid"), ({"actuator_width": -1.0}, "actuator_width"),
+    ({"max_courant": 0.0}, "max_courant"),
 ])
 def test_bad_constructor_arguments(kwargs, name):
     with pytest.raises(ValueError, match=name):

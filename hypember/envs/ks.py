@@ -6,6 +6,11 @@ Solver: Fourier pseudo-spectral, Crank-Nicolson on the linear part (symbol k^2 -
 on N = -(y^2)_x / 2 (2/3 dealiased), its history restarting at every solver call (first substep
 explicit Euler), the forcing added explicitly at full weight every substep, Nyquist mode zero.
 
+Where the field grows far beyond the attractor (actuators of one sign raise the spatial mean
+without bound, by dt * mean(forcing) per call), the explicit advection would break its stability
+limit; a solver call whose Courant number h * max|y| * k_max exceeds ``max_courant`` is split into
+2, 4, 8... times as many substeps, for that env alone (the attractor, |y| < 5, never needs it).
+
 Every operator of one substep is a fixed linear map of (y, y^2, previous y^2), so it is precomputed
 once, from numpy's rfft/irfft, as one dense real (3N, N) matrix: a substep is then one matmul on the
 whole batch plus a square, with no FFT call overhead (about 3x faster than rfft for one env and as
@@ -22,6 +27,9 @@ from gymnasium.vector.vector_env import AutoresetMode
 from hypember.envs import BatchView, check
 
 
+MAX_REFINEMENT = 64  # beyond this the state is lost anyway and _check_finite reports it
+
+
 def _fourier_matrix(n_grid: int, multiplier: np.ndarray) -> np.ndarray:
     """Real (N, N) matrix M with y @ M = irfft(multiplier * rfft(y)) for rows y."""
     eye = np.eye(n_grid)
@@ -31,15 +39,19 @@ def _fourier_matrix(n_grid: int, multiplier: np.ndarray) -> np.ndarray:
 class KSSolver:
     """Batched CNAB2 stepping of (n, N) fields; one ``advance`` call = ``calls`` steps of ``dt``."""
 
-    def __init__(self, L: float = 22.0, n_grid: int = 64, dt: float = 0.1, substeps: int = 15):
-        self.n_grid, self.dt, self.substeps = n_grid, dt, substeps
-        h = dt / substeps
+    def __init__(self, L: float = 22.0, n_grid: int = 64, dt: float = 0.1, substeps: int = 15,
+                 max_courant: float = 0.5):
+        self.L, self.n_grid, self.dt, self.substeps = L, n_grid, dt, substeps
+        self.max_courant = max_courant
+        self.h = h = dt / substeps
         k = 2.0 * np.pi / L * np.arange(n_grid // 2 + 1)
         lin = k**2 - k**4
         cn = 1.0 / (1.0 - 0.5 * h * lin)
         keep = np.ones_like(k)
         keep[-1] = 0.0  # Nyquist mode kept at zero
         dealias = (np.arange(n_grid // 2 + 1) < n_grid / 3).astype(float)
+        self.k_max = float(k[dealias > 0].max())  # the fastest advected mode
+        self._finer: dict[int, KSSolver] = {}
         propagate = _fourier_matrix(n_grid, (1.0 + 0.5 * h * lin) * cn * keep)
         nonlin = _fourier_matrix(n_grid, -0.5j * k * dealias * h * cn)  # acts on y^2
         self.forcing_matrix = _fourier_matrix(n_grid, h * cn * keep)
@@ -49,6 +61,31 @@ class KSSolver:
     def forcing_term(self, forcing: np.ndarray) -> np.ndarray:
         """Per-substep increment of a forcing held constant over the call (its mean: h * mean)."""
         return forcing @ self.forcing_matrix
+
+    def courant(self, y: np.ndarray) -> np.ndarray:
+        """Per-row Courant number of the explicit advection, h * max|y| * k_max."""
+        return self.h * np.abs(y).max(axis=1) * self.k_max
+
+    def advance_stable(self, y: np.ndarray, forcing: np.ndarray, calls: int = 1) -> np.ndarray:
+        """``advance`` by ``calls * dt`` with the raw forcing (n, N), refining the substeps per row
+        and per call (by powers of 2) wherever the Courant number would exceed ``max_courant``."""
+        y = np.array(y, dtype=float)
+        forcing = np.broadcast_to(forcing, y.shape)
+        g = self.forcing_term(forcing)
+        for _ in range(calls):
+            factor = 2 ** np.ceil(np.log2(np.maximum(self.courant(y) / self.max_courant, 1.0)))
+            factor = np.where(np.isfinite(factor), np.minimum(factor, MAX_REFINEMENT), 1).astype(int)
+            plain = factor == 1
+            if plain.all():
+                y = self.advance(y, g)
+                continue
+            y[plain] = self.advance(y[plain], g[plain])
+            for r in np.unique(factor[~plain]):
+                rows = factor == r
+                finer = self._finer.setdefault(r, KSSolver(self.L, self.n_grid, self.dt,
+                                                            self.substeps * int(r), self.max_courant))
+                y[rows] = finer.advance(y[rows], finer.forcing_term(forcing[rows]))
+        return y
 
     def advance(self, y: np.ndarray, g: np.ndarray | float = 0.0, calls: int = 1) -> np.ndarray:
         """Advance fields ``y`` (n, N) by ``calls * dt`` with forcing term ``g`` = forcing_term(f)."""
@@ -84,7 +121,7 @@ class KSVecEnv(gym.vector.VectorEnv):
     def __init__(self, num_envs: int = 1, *, L=22.0, n_grid=64, dt=0.1, substeps=15, frameskip=2,
                  burn_in=100.0, max_steps=999, n_actuators=8, actuator_width=0.8, ic_amplitude=0.5,
                  ic_indices=(4, 44), ic_noise=0.1, action_cost=0.1, mu_sampling="grid",
-                 mu_grid=(-0.225, 0.225, 0.025), mu_range=(-0.25, 0.25)):
+                 mu_grid=(-0.225, 0.225, 0.025), mu_range=(-0.25, 0.25), max_courant=0.5):
         _validate(locals())
         self.num_envs, self.n_grid, self.frameskip = int(num_envs), int(n_grid), int(frameskip)
         self.max_steps, self.action_cost = int(max_steps), float(action_cost)
@@ -93,7 +130,7 @@ class KSVecEnv(gym.vector.VectorEnv):
         self.mu_sampling, self.mu_range = mu_sampling, (float(mu_range[0]), float(mu_range[1]))
         start, stop, step = mu_grid
         self.mu_values = start + step * np.arange(round((stop - start) / step) + 1)
-        self.solver = KSSolver(L, self.n_grid, dt, int(substeps))
+        self.solver = KSSolver(L, self.n_grid, dt, int(substeps), float(max_courant))
 
         self.x = np.arange(self.n_grid) * L / self.n_grid
         spacing = self.n_grid // n_actuators  # actuators and sensors at grid indices 4 + 8 i
@@ -101,8 +138,7 @@ class KSVecEnv(gym.vector.VectorEnv):
         cells = np.abs(np.arange(self.n_grid)[None, :] - self.sensor_idx[:, None])
         cells = np.minimum(cells, self.n_grid - cells)  # periodic distance in grid cells
         self.kernels = np.exp(-0.5 * (cells / actuator_width) ** 2)  # (n_act, N)
-        self._g_act = self.solver.forcing_term(self.kernels)
-        self._g_mu = self.solver.forcing_term(-np.cos(4.0 * np.pi * self.x / L))
+        self.mu_shape = -np.cos(4.0 * np.pi * self.x / L)  # the forcing is a @ kernels + mu * mu_shape
 
         self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (n_actuators + 1,), np.float32)
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (n_actuators,), np.float32)
@@ -151,7 +187,7 @@ class KSVecEnv(gym.vector.VectorEnv):
         self.mu = mu
         self._steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=bool)
-        self._y = self.solver.advance(y0, mu[:, None] * self._g_mu, self.burn_in_calls)
+        self._y = self.solver.advance_stable(y0, mu[:, None] * self.mu_shape, self.burn_in_calls)
         self._check_finite("burn-in")
         self._obs = self._observe()
         return self._obs.copy(), {"mu": mu.copy()}
@@ -168,8 +204,8 @@ class KSVecEnv(gym.vector.VectorEnv):
         a = np.clip(a, -1.0, 1.0)
         live = ~self._done
         reward = -np.mean(self._y**2, axis=1) - self.action_cost * np.mean(a**2, axis=1)
-        g = a @ self._g_act + self.mu[:, None] * self._g_mu
-        y = self.solver.advance(self._y, g, self.frameskip)
+        forcing = a @ self.kernels + self.mu[:, None] * self.mu_shape
+        y = self.solver.advance_stable(self._y, forcing, self.frameskip)
         self._y = np.where(live[:, None], y, self._y)
         self._steps += live
         self._check_finite(f"step {self._steps.max()}")
@@ -226,6 +262,7 @@ def _validate(a: dict) -> None:
     check(0 <= i0 < i1 <= a["n_grid"], "ic_indices", a["ic_indices"],
           f"(i0, i1) with 0 <= i0 < i1 <= {a['n_grid']}")
     check(a["ic_noise"] >= 0, "ic_noise", a["ic_noise"], ">= 0")
+    check(a["max_courant"] > 0, "max_courant", a["max_courant"], "> 0")
     check(a["action_cost"] >= 0, "action_cost", a["action_cost"], ">= 0")
     check(a["mu_sampling"] in ("grid", "uniform"), "mu_sampling", a["mu_sampling"], "'grid' or 'uniform'")
     lo, hi = a["mu_range"]
