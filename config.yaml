@@ -29,7 +29,7 @@ envs:
       mu_sampling: grid             # training: uniform over the grid below
       mu_grid: [-0.225, 0.225, 0.025]
       mu_range: [-0.25, 0.25]
-    eval_kwargs: {mu_sampling: uniform}   # evaluation: mu ~ U(mu_range)
+    eval_kwargs: {mu_sampling: uniform, max_steps: 999}   # evaluation: mu ~ U(mu_range), full episodes
   gyre:
     id: hypember/DoubleGyre-v0
     kwargs:
@@ -49,7 +49,7 @@ training:
   seeds: [0, 1, 2, 3, 4]
   episodes: {ks: 1000, gyre: 5000}
   warmup_episodes: 50
-  updates_per_episode: 100
+  updates_per_episode: {ks: 100, gyre: 100}
   batch_size: 256
   replay_size: 1000000
   checkpoint_every: 10    # episodes between atomic checkpoints
@@ -148,15 +148,17 @@ cases:
 scales:
   paper: {}
   quick:
-    # Training episodes of the gyre are cut to 200 steps (truncation bootstraps; a straight line
-    # reaches any target in about 50): an early policy that flies off then stays within reach.
+    # Shorter training episodes (evaluation keeps the full ones; truncation bootstraps): more
+    # episodes, so more draws of mu, for the same steps and updates; and an early policy that
+    # drifts the KS mean or flies off the gyre is reset before it is far out of reach.
     envs:
+      ks: {kwargs: {max_steps: 250}}
       gyre: {kwargs: {max_steps: 200}}
     training:
       seeds: [0, 1, 2]
-      episodes: {ks: 50, gyre: 120}
+      episodes: {ks: 200, gyre: 120}
       warmup_episodes: 5
-      updates_per_episode: 100
+      updates_per_episode: {ks: 25, gyre: 100}
     algorithms:
       sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4}
       hypember: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
@@ -166,13 +168,13 @@ scales:
     robustness: {episodes: 10}
   smoke:
     envs:
-      ks: {kwargs: {max_steps: 60, burn_in: 20.0}}
+      ks: {kwargs: {max_steps: 60, burn_in: 20.0}, eval_kwargs: {max_steps: 60}}
       gyre: {kwargs: {max_steps: 60}, eval_kwargs: {max_steps: 60}}
     training:
       seeds: [0]
       episodes: {ks: 3, gyre: 3}
       warmup_episodes: 1
-      updates_per_episode: 4
+      updates_per_episode: {ks: 4, gyre: 4}
       batch_size: 32
       replay_size: 10000
       checkpoint_every: 1

@@ -143,10 +143,11 @@ def agent_hparams(config: dict, algo: str, seed: int) -> dict:
 
 def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
     """The slice of the config one training run depends on."""
-    training = {k: v for k, v in config["training"].items() if k not in ("seeds", "episodes")}
+    per_env = ("episodes", "updates_per_episode")
+    training = {k: v for k, v in config["training"].items() if k not in ("seeds", *per_env)}
     return {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
             "env_id": config["envs"][env]["id"], "env_kwargs": config["envs"][env]["kwargs"],
-            "episodes": config["training"]["episodes"][env], **training,
+            **{k: config["training"][k][env] for k in per_env}, **training,
             "agent": agent_hparams(config, algo, seed)}
 
 

@@ -46,7 +46,7 @@ def long_training(folder: Path) -> Path:
     middle; checkpoints every episode (the smoke default)."""
     path = folder / "long-training.yaml"
     path.write_text(yaml.safe_dump({"scales": {"smoke": {"training": {
-        "episodes": {"ks": 3, "gyre": 120}, "updates_per_episode": 16}}}}))
+        "episodes": {"ks": 3, "gyre": 120}, "updates_per_episode": {"ks": 4, "gyre": 16}}}}}))
     return path
 
 

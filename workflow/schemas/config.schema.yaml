@@ -120,7 +120,11 @@ properties:
         required: [ks, gyre]
         properties: {ks: {$ref: "#/$defs/posint"}, gyre: {$ref: "#/$defs/posint"}}
       warmup_episodes: {type: integer, minimum: 0}
-      updates_per_episode: {type: integer, minimum: 0}
+      updates_per_episode:
+        type: object
+        additionalProperties: false
+        required: [ks, gyre]
+        properties: {ks: {type: integer, minimum: 0}, gyre: {type: integer, minimum: 0}}
       batch_size: {$ref: "#/$defs/posint"}
       replay_size: {$ref: "#/$defs/posint"}
       checkpoint_every: {$ref: "#/$defs/posint"}
