@@ -1,0 +1,44 @@
+"""Per-rule wall time of a scale's run, from the rules' `benchmark:` files.
+
+    python workflow/scripts/wall_times.py [--scale quick]
+
+Prints a markdown table: jobs, total, mean and longest job per rule (seconds of each job's own
+wall clock; with --cores 2 two jobs run at once, so the run's wall time is about half the sum).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+from collections import defaultdict
+from pathlib import Path
+
+import pandas as pd
+
+from hypember import config as hc
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scale", default="quick")
+    scale = parser.parse_args().scale
+    os.chdir(hc.project_root())
+    root = Path("results") / scale / "benchmarks"
+    seconds: dict[str, list[float]] = defaultdict(list)
+    for tsv in sorted(root.rglob("*.tsv")):
+        rel = tsv.relative_to(root)
+        rule = rel.parts[0] if len(rel.parts) > 1 else rel.stem
+        if rule == "train" or rule == "sweep":
+            rule = f"{rule} {rel.parts[1]} {rel.parts[2]}"  # per environment and algorithm
+        seconds[rule].append(float(pd.read_csv(tsv, sep="\t")["s"].iloc[-1]))
+    if not seconds:
+        raise SystemExit(f"no benchmark files under {root}: run the {scale} scale first")
+    print("| rule | jobs | total s | mean s | longest s |\n|---|---|---|---|---|")
+    total = 0.0
+    for rule, s in seconds.items():
+        total += sum(s)
+        print(f"| {rule} | {len(s)} | {sum(s):.0f} | {sum(s) / len(s):.0f} | {max(s):.0f} |")
+    print(f"| all | {sum(map(len, seconds.values()))} | {total:.0f} | | |")
+
+
+if __name__ == "__main__":
+    main()
