@@ -18,6 +18,7 @@ import xarray as xr
 from scipy.stats import bootstrap
 
 from hypember import config as hc
+from hypember.envs import make_vec
 from hypember.evaluate import sweep
 
 LABELS = {"hyperl": "HypeRL", "hypember": "HypEMBER", "sunrise": "SUNRISE",
@@ -62,7 +63,7 @@ class ZeroAction:
 
 def zero_action(config: dict, env: str) -> xr.Dataset:
     job = hc.sweep_job(config, env, "td3", 0, "measurement")
-    act_dim = 8 if env == "ks" else 2
+    act_dim = make_vec(env, 1, **job["env_kwargs"]).single_action_space.shape[0]
     return sweep(ZeroAction(act_dim), env, job["env_kwargs"], scenario="measurement", levels=[0.0],
                  selections=["mean"], episodes=job["episodes"], seed=job["eval_seed"])
 

@@ -27,7 +27,7 @@ def main() -> None:
     for tsv in sorted(root.rglob("*.tsv")):
         rel = tsv.relative_to(root)
         rule = rel.parts[0] if len(rel.parts) > 1 else rel.stem
-        if rule == "train" or rule == "sweep":
+        if rule in ("train", "sweep"):
             rule = f"{rule} {rel.parts[1]} {rel.parts[2]}"  # per environment and algorithm
         seconds[rule].append(float(pd.read_csv(tsv, sep="\t")["s"].iloc[-1]))
     if not seconds:
