@@ -8,9 +8,13 @@ from hypember import config as hc
 
 configfile: "config.yaml"
 
-# Validate the whole config and the chosen scale before any job is scheduled.
-CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA)
-hc.check(CFG)
+# Validate the whole config and the chosen scale before any job is scheduled. The snakemake a
+# job starts itself (twice per Slurm job: the jobstep, then its srun) gets the same config and
+# skips the checks, which cost 2.4 s per start (jsonschema's and torch's imports, every env built).
+CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA,
+                 validated=workflow.is_main_process)
+if workflow.is_main_process:
+    hc.check(CFG)
 R = f"results/{CFG['scale']}"
 
 include: "workflow/rules/common.smk"

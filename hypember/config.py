@@ -82,9 +82,12 @@ def validate(config: dict, schema_path: Path | None = None, what: str = "config"
             raise ConfigError(f"config key 'cases.{env}.algos': unknown algorithm(s) {missing}")
 
 
-def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None) -> dict:
-    """The config of one scale: validated base, scale overlay merged in, validated again."""
-    validate(raw, schema_path, "config.yaml")
+def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None,
+            validated: bool = True) -> dict:
+    """The config of one scale: validated base, scale overlay merged in, validated again
+    (`validated=False` only merges: for a config that was already validated unchanged)."""
+    if validated:
+        validate(raw, schema_path, "config.yaml")
     scale = scale or raw["scale"]
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scale': unknown scale '{scale}'; "
@@ -92,7 +95,8 @@ def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None
     config = deep_merge({k: v for k, v in raw.items() if k != "scales"}, raw["scales"][scale],
                         f"scales.{scale}")
     config["scale"] = scale
-    validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
+    if validated:
+        validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
     return config
 
 

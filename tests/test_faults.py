@@ -281,6 +281,8 @@ def test_failing_slurm_job_is_retried_once_and_reported_with_its_log(slurm, trai
     reported = " ".join(re.findall(r"^\s*log: (.*)$", out, re.M))
     for jobid, log in submitted:
         assert Path(log).is_file(), f"the Slurm log {log} of failed job {jobid} must be kept"
+        # one try per Slurm job: the snakemakes nested inside it do not retry on their own
+        assert "Trying to restart" not in Path(log).read_text(), log
         assert log in reported, f"the error report must name the Slurm log {log}:\n{out[-4000:]}"
     assert "results/smoke/logs/sweep/" in reported, "and the job's own log"
     states = slurm.run(["squeue", "-h", "--states=all", "-o", "%i|%T"]).stdout

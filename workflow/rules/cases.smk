@@ -28,7 +28,7 @@ rule cases:
         papermill=case_parameters,
         code=code_hash("notebooks/cases.ipynb"),
     threads: 1
-    retries: 1
+    retries: RETRIES
     shell:
         PAPERMILL
 

@@ -25,7 +25,7 @@ rule fig_training:
         papermill=figure_parameters(training=CUBES["training"]),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
-    retries: 1
+    retries: RETRIES
     shell:
         PAPERMILL
 
@@ -47,7 +47,7 @@ rule fig_robustness:
                                     headline=hc.ua_name(CFG["robustness"]["headline_lambda"])),
         code=code_hash("notebooks/fig_robustness.ipynb"),
     threads: 1
-    retries: 1
+    retries: RETRIES
     shell:
         PAPERMILL
 
@@ -71,7 +71,7 @@ rule fig_cases:
                                     gyre_A=CFG["envs"]["gyre"]["kwargs"]["A"]),
         code=code_hash("notebooks/fig_cases.ipynb"),
     threads: 1
-    retries: 1
+    retries: RETRIES
     shell:
         PAPERMILL
 
@@ -90,6 +90,6 @@ rule hyperparameters:
                              config={k: CFG[k] for k in ("training", "agent_defaults", "algorithms")}),
         code=code_hash("notebooks/hyperparameters.ipynb"),
     threads: 1
-    retries: 1
+    retries: RETRIES
     shell:
         PAPERMILL
