@@ -107,3 +107,11 @@ def test_merge_robustness_cube(tmp_path):
     assert np.isnan(merged["return"].sel(algo="td3", selection="ua_0.25")).all()
     assert (merged["success"].sel(algo="hypember") == 1).all()
     assert "algo" not in merged.attrs and merged.attrs["Conventions"] == "CF-1.8"
+
+
+def test_paper_order_puts_a_users_own_agent_last_and_keeps_its_name():
+    from hypember.figures import in_order, label
+
+    assert in_order(["mine", "hypember", "td3", "sunrise"]) == ["td3", "sunrise", "hypember", "mine"]
+    assert in_order(["combined", "ideal"], ("ideal", "measurement", "combined")) == ["ideal", "combined"]
+    assert (label("polyl0_td3"), label("mine")) == ("PolyL0-TD3", "mine")

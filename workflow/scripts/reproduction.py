@@ -20,18 +20,17 @@ from scipy.stats import bootstrap
 from hypember import config as hc
 from hypember.envs import make_vec
 from hypember.evaluate import sweep
+from hypember.figures import ENV_LABELS, in_order, label
 
-LABELS = {"hyperl": "HypeRL", "hypember": "HypEMBER", "sunrise": "SUNRISE",
-          "polyl0_td3": "PolyL0-TD3", "td3": "TD3"}  # the order of the paper's tables
+TABLE_ORDER = ("hyperl", "hypember", "sunrise", "polyl0_td3", "td3")  # the paper's tables
+SCENARIOS = ("measurement", "misspecification", "combined")
 
 
 def ordered(ds: xr.Dataset) -> xr.Dataset:
     """The paper's order of agents, environments and scenarios (a user's own agent last)."""
-    def order(values, first):
-        return sorted(values, key=lambda v: first.index(v) if v in first else len(first))
-    out = ds.sel(algo=order(ds["algo"].values, list(LABELS)), env=order(ds["env"].values, ["ks", "gyre"]))
+    out = ds.sel(algo=in_order(ds["algo"].values, TABLE_ORDER), env=in_order(ds["env"].values, ENV_LABELS))
     if "scenario" in out.dims:
-        out = out.sel(scenario=order(out["scenario"].values, ["measurement", "misspecification", "combined"]))
+        out = out.sel(scenario=in_order(out["scenario"].values, SCENARIOS))
     return out
 
 
@@ -102,7 +101,7 @@ def main() -> None:
         for algo in train["algo"].values:
             sel = selection_of(algo, headline)
             ret = ev["return"].sel(algo=algo, selection=sel).mean("episode").values
-            row = f"| {LABELS.get(algo, algo)} | {fmt(per_seed.sel(algo=algo).values)} | {fmt(ret)} ({sel}) |"
+            row = f"| {label(algo)} | {fmt(per_seed.sel(algo=algo).values)} | {fmt(ret)} ({sel}) |"
             if env == "gyre":
                 succ = ev["success"].sel(algo=algo, selection=sel).mean("episode").values
                 row += f" {100 * succ.mean():.0f} % (seeds {', '.join(f'{100 * s:.0f}' for s in succ)}) |"
@@ -121,7 +120,7 @@ def main() -> None:
             for algo in block["algo"].values:
                 sel = selection_of(algo, headline)
                 m = block["return"].sel(algo=algo, selection=sel).mean(["episode", "seed"]).values
-                print(f"| {LABELS.get(algo, algo)} | " + " | ".join(f"{v:.1f}" for v in m) + " |")
+                print(f"| {label(algo)} | " + " | ".join(f"{v:.1f}" for v in m) + " |")
             if "hypember" in block["algo"].values:
                 h = block["return"].sel(algo="hypember")
                 for s in h["selection"].values:
@@ -154,7 +153,7 @@ def claims(rob: xr.Dataset, headline: str) -> None:
                 drop[algo] = hi - at0
             order = sorted(algos, key=lambda a: drop[a].mean(), reverse=True)
             print(f"- {env}, {scenario}: change of the return from 0 % to 30-40 % noise (least "
-                  "degradation first): " + "; ".join(f"{LABELS.get(a, a)} {fmt(drop[a])}" for a in order))
+                  "degradation first): " + "; ".join(f"{label(a)} {fmt(drop[a])}" for a in order))
         for scenario in rob["scenario"].values:
             for lv in (high, levels[levels > 0]):
                 h = per_seed_return(rob, env, scenario, "hypember", lv, headline)
@@ -170,7 +169,7 @@ def claims(rob: xr.Dataset, headline: str) -> None:
                     for a in algos}
         order = sorted(algos, key=lambda a: lowmeans[a].mean(), reverse=True)
         print(f"- {env}, measurement 0-10 %: ranking " +
-              "; ".join(f"{LABELS.get(a, a)} {fmt(lowmeans[a])}" for a in order))
+              "; ".join(f"{label(a)} {fmt(lowmeans[a])}" for a in order))
     sys.stdout.flush()
 
 
