@@ -8,7 +8,10 @@ updates per second (fp32 and bf16 autocast), the GEMM FLOPs of one update (count
 torch.utils.flop_counter.FlopCounterMode, averaged over a policy-delay cycle), the achieved
 fraction of the float32 GEMM throughput measured in the same run with the same thread count, the
 speed-up over a naive per-member Python loop (separate nn.Linear / HyperNet(n=1) modules and one
-fused Adam per member, the same algorithm) and the latency of act() for one observation.
+fused Adam per member, the same algorithm), the ceiling of that speed-up (the naive time over the
+time of this update's GEMM FLOPs at 100 % of the measured GEMM throughput: no implementation of the
+same update in the same precision can beat the naive loop by more) and the latency of act() for
+one observation.
 """
 from __future__ import annotations
 
@@ -316,7 +319,7 @@ def main(argv=None) -> int:
     rows = []
     scales = ["quick"] if args.quick_only else ["quick", "paper"]
     header = (f"{'scale':6} {'agent':11} {'upd/s':>7} {'GFLOP/upd':>9} {'GEMM frac':>9} "
-              f"{'naive upd/s':>11} {'vs naive':>8} {'bf16 upd/s':>10} {'bf16 x':>6} "
+              f"{'naive upd/s':>11} {'vs naive':>8} {'ceiling':>7} {'bf16 upd/s':>10} {'bf16 x':>6} "
               f"{'act explore':>11} {'act mean':>8} {'act ua':>7}")
     print(header)
     print("-" * len(header))
@@ -338,12 +341,14 @@ def main(argv=None) -> int:
             lat["ua"] = act_latency(agent, "ua") if agent.ensemble else math.nan
             row = {"scale": scale, "agent": name, "updates_per_s": 1 / sec, "gflop_per_update": flops / 1e9,
                    "gemm_fraction": flops / sec / 1e9 / gemm, "naive_updates_per_s": 1 / naive_sec,
-                   "speedup_vs_naive": naive_sec / sec, "bf16_updates_per_s": 1 / sec_bf,
+                   "speedup_vs_naive": naive_sec / sec,
+                   "speedup_ceiling": naive_sec * gemm * 1e9 / flops, "bf16_updates_per_s": 1 / sec_bf,
                    "bf16_speedup": sec / sec_bf, **{f"act_{m}_ms": v * 1e3 for m, v in lat.items()}}
             rows.append(row)
             print(f"{scale:6} {name:11} {row['updates_per_s']:7.2f} {row['gflop_per_update']:9.2f} "
                   f"{row['gemm_fraction']:9.2f} {row['naive_updates_per_s']:11.2f} "
-                  f"{row['speedup_vs_naive']:7.2f}x {row['bf16_updates_per_s']:10.2f} "
+                  f"{row['speedup_vs_naive']:7.2f}x {row['speedup_ceiling']:6.2f}x "
+                  f"{row['bf16_updates_per_s']:10.2f} "
                   f"{row['bf16_speedup']:5.2f}x {row['act_explore_ms']:9.2f}ms "
                   f"{row['act_mean_ms']:6.2f}ms {row['act_ua_ms']:5.2f}ms", flush=True)
     g1_end = gemm_gflops(1)
