@@ -73,12 +73,13 @@ class KSSolver:
         forcing = np.broadcast_to(forcing, y.shape)
         g = self.forcing_term(forcing)
         for _ in range(calls):
-            factor = 2 ** np.ceil(np.log2(np.maximum(self.courant(y) / self.max_courant, 1.0)))
-            factor = np.where(np.isfinite(factor), np.minimum(factor, MAX_REFINEMENT), 1).astype(int)
-            plain = factor == 1
-            if plain.all():
+            courant = self.courant(y)
+            if courant.max() <= self.max_courant:  # the usual case, on or near the attractor
                 y = self.advance(y, g)
                 continue
+            factor = 2 ** np.ceil(np.log2(np.maximum(courant / self.max_courant, 1.0)))
+            factor = np.where(np.isfinite(factor), np.minimum(factor, MAX_REFINEMENT), 1).astype(int)
+            plain = factor == 1
             y[plain] = self.advance(y[plain], g[plain])
             for r in np.unique(factor[~plain]):
                 rows = factor == r
