@@ -72,10 +72,6 @@ def validate(config: dict, schema_path: Path | None = None, what: str = "config"
     errors = _schema_errors(config, schema_path)
     if errors:
         raise ConfigError(f"invalid {what}:\n  " + "\n  ".join(errors))
-    for name, algo in config["algorithms"].items():
-        family = "td3" if name in ("td3", "hyperl", "polyl0_td3") else "sunrise"
-        if algo["family"] != family:
-            raise ConfigError(f"config key 'algorithms.{name}.family': must be '{family}'")
     for env, case in config["cases"].items():
         missing = [a for a in case["algos"] if a not in config["algorithms"]]
         if missing:

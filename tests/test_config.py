@@ -40,9 +40,14 @@ def test_bad_config_names_the_key(raw, change, key):
     assert f"'{key}'" in error_of(raw, change)
 
 
-def test_wrong_family_is_rejected(raw):
+def test_wrong_family_is_rejected_before_any_job(raw):
     message = error_of(raw, lambda c: c["algorithms"]["td3"].update(family="sunrise"))
-    assert "algorithms.td3" in message
+    assert "algorithms.td3" in message  # the schema: a sunrise's keys are missing
+    bad = copy.deepcopy(raw)  # complete and consistent, but not what the name td3 means
+    bad["algorithms"]["td3"] = copy.deepcopy(raw["algorithms"]["sunrise"])
+    with pytest.raises(hc.ConfigError) as info:
+        hc.check(hc.resolve(bad))
+    assert "'algorithms.td3'" in str(info.value) and "'family' must be 'td3'" in str(info.value)
 
 
 def test_scales_resolve_and_only_override(raw):
@@ -89,3 +94,12 @@ def test_notebook_hash_ignores_outputs_and_metadata(tmp_path):
     code_cells[-1]["source"] = "print('changed')"
     copy_path.write_text(json.dumps(nb))
     assert hc.notebook_code_hash(copy_path) != hc.notebook_code_hash(source)
+
+
+def test_schema_knows_exactly_the_agents_the_package_builds():
+    from hypember import agents
+    from hypember.figures import AGENT_LABELS
+
+    schema = yaml.safe_load((hc.project_root() / hc.SCHEMA).read_text())
+    assert schema["$defs"]["algo_name"]["enum"] == list(agents.NAMES) == list(AGENT_LABELS)
+    assert set(agents.NETWORKS) == set(agents.NAMES)

@@ -86,6 +86,9 @@ def validate_hparams(name: str, hparams: dict) -> dict:
     if name not in NAMES:
         raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
     family = "td3" if name in TD3_NAMES else "sunrise"
+    if hparams.get("family") != family:  # first: with the wrong family every other key is off
+        raise ValueError(f"agent {name!r}: hyperparameter 'family' must be {family!r}, "
+                         f"got {hparams.get('family')!r}")
     keys = {**COMMON, **FAMILY[family]}
     for key in keys:
         if key not in hparams:
@@ -98,9 +101,6 @@ def validate_hparams(name: str, hparams: dict) -> dict:
         if not ok(hparams[key]):
             raise ValueError(f"agent {name!r}: hyperparameter '{key}' must be {allowed}, "
                              f"got {hparams[key]!r}")
-    if hparams["family"] != family:
-        raise ValueError(f"agent {name!r}: hyperparameter 'family' must be {family!r}, "
-                         f"got {hparams['family']!r}")
     actor_type, critic_type = NETWORKS[name]
     check_spec(hparams["actor"], "actor", (actor_type,))
     check_spec(hparams["critic"], "critic", (critic_type,))
