@@ -6,8 +6,8 @@ ALGOS = list(CFG["algorithms"])
 SEEDS = CFG["training"]["seeds"]
 SCENARIOS = CFG["robustness"]["scenarios"]
 # A failed job is retried once (parallel kernel start-ups can race), by the main snakemake only:
-# on Slurm each job runs two nested snakemakes (the jobstep and its srun) that would each retry
-# it again inside the same allocation.
+# a cluster job runs two nested snakemakes (the job step and its task) that would each retry it
+# again inside the same allocation.
 RETRIES = 1 if workflow.is_main_process else 0
 CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f"cases_{e}" for e in ENVS))}
 
