@@ -2,19 +2,23 @@
 #   snakemake --cores 2                         the default (quick) scale
 #   snakemake --cores 2 --config scale=smoke    the whole DAG in minutes
 #   snakemake --profile workflow/profiles/slurm --config scale=paper
+import os
 from pathlib import Path
 
 from hypember import config as hc
 
 configfile: "config.yaml"
 
-# Validate the whole config and the chosen scale before any job is scheduled. The snakemake a
-# job starts itself (twice per Slurm job: the jobstep, then its srun) gets the same config and
-# skips the checks, which cost 2.4 s per start (jsonschema's and torch's imports, every env built).
-CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA,
-                 validated=workflow.is_main_process)
-if workflow.is_main_process:
+# Validate the whole config and the chosen scale before any job is scheduled. The snakemakes a
+# job starts itself (a run: rule; on a cluster the job step and its task) skip the checks, which
+# cost 2.4 s per start (jsonschema's and torch's imports, every env built), when their config is
+# the one the main snakemake checked: its digest travels in the job's environment.
+CHECKED = "HYPEMBER_CHECKED_CONFIG"
+checked = os.environ.get(CHECKED) == hc.digest(config)
+CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA, check_schema=not checked)
+if not checked:
     hc.check(CFG)
+    os.environ[CHECKED] = hc.digest(config)
 R = f"results/{CFG['scale']}"
 
 include: "workflow/rules/common.smk"

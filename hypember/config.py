@@ -79,10 +79,10 @@ def validate(config: dict, schema_path: Path | None = None, what: str = "config"
 
 
 def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None,
-            validated: bool = True) -> dict:
+            check_schema: bool = True) -> dict:
     """The config of one scale: validated base, scale overlay merged in, validated again
-    (`validated=False` only merges: for a config that was already validated unchanged)."""
-    if validated:
+    (`check_schema=False` only merges: for a config already validated unchanged)."""
+    if check_schema:
         validate(raw, schema_path, "config.yaml")
     scale = scale or raw["scale"]
     if scale not in raw["scales"]:
@@ -91,7 +91,7 @@ def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None
     config = deep_merge({k: v for k, v in raw.items() if k != "scales"}, raw["scales"][scale],
                         f"scales.{scale}")
     config["scale"] = scale
-    if validated:
+    if check_schema:
         validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
     return config
 

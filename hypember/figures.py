@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 AGENT_LABELS = {"td3": "TD3", "hyperl": "HypeRL", "polyl0_td3": "PolyL0-TD3", "sunrise": "SUNRISE",
-                "hypember": "HypEMBER"}  # the paper's order
+                "hypember": "HypEMBER"}  # in the order of the paper's figures
 ENV_LABELS = {"ks": "Kuramoto-Sivashinsky", "gyre": "double gyre"}
 
 

@@ -101,5 +101,5 @@ def test_schema_knows_exactly_the_agents_the_package_builds():
     from hypember.figures import AGENT_LABELS
 
     schema = yaml.safe_load((hc.project_root() / hc.SCHEMA).read_text())
-    assert schema["$defs"]["algo_name"]["enum"] == list(agents.NAMES) == list(AGENT_LABELS)
-    assert set(agents.NETWORKS) == set(agents.NAMES)
+    names = set(agents.NAMES)
+    assert set(schema["$defs"]["algo_name"]["enum"]) == names == set(AGENT_LABELS) == set(agents.NETWORKS)

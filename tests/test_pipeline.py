@@ -5,6 +5,7 @@ these tests run before the notebooks are validated (pytest's testpaths order: te
 """
 import copy
 import json
+import os
 
 import pytest
 import xarray as xr
@@ -39,6 +40,18 @@ def test_bad_config_fails_before_any_job(tmp_path):
     out = snakemake("-n", "--configfile", str(bad), check=False)
     assert "robustness.levels.1" in out
     assert "Job stats" not in out
+
+
+def test_a_job_whose_config_changed_after_the_check_is_checked_again(tmp_path):
+    """Jobs skip the checks only for the config the main snakemake checked (its digest in the
+    environment): a config.yaml edited between submission and a job's start is validated."""
+    raw = yaml.safe_load((ROOT / "config.yaml").read_text())
+    checked = {**os.environ, "HYPEMBER_CHECKED_CONFIG": hc.digest(raw)}
+    raw["robustness"]["levels"] = [0.0, -0.2]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(raw))
+    done = run_snakemake(ROOT, "-n", "--configfile", str(bad), check=False, env=checked)
+    assert done.returncode != 0 and "robustness.levels.1" in done.stdout + done.stderr
 
 
 @pytest.fixture(scope="module")

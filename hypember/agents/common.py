@@ -86,9 +86,9 @@ def validate_hparams(name: str, hparams: dict) -> dict:
     if name not in NAMES:
         raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
     family = "td3" if name in TD3_NAMES else "sunrise"
-    if hparams.get("family") != family:  # first: with the wrong family every other key is off
+    if "family" in hparams and hparams["family"] != family:  # first: every other key follows it
         raise ValueError(f"agent {name!r}: hyperparameter 'family' must be {family!r}, "
-                         f"got {hparams.get('family')!r}")
+                         f"got {hparams['family']!r}")
     keys = {**COMMON, **FAMILY[family]}
     for key in keys:
         if key not in hparams:

@@ -74,7 +74,7 @@ class KSSolver:
         g = self.forcing_term(forcing)
         for _ in range(calls):
             courant = self.courant(y)
-            if courant.max() <= self.max_courant:  # the usual case, on or near the attractor
+            if not courant.size or courant.max() <= self.max_courant:  # on or near the attractor
                 y = self.advance(y, g)
                 continue
             factor = 2 ** np.ceil(np.log2(np.maximum(courant / self.max_courant, 1.0)))
