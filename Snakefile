@@ -13,12 +13,12 @@ configfile: "config.yaml"
 # job starts itself (a run: rule; on a cluster the job step and its task) skip the checks, which
 # cost 2.4 s per start (jsonschema's and torch's imports, every env built), when their config is
 # the one the main snakemake checked: its digest travels in the job's environment.
-CHECKED = "HYPEMBER_CHECKED_CONFIG"
-checked = os.environ.get(CHECKED) == hc.digest(config)
+CHECKED, DIGEST = "HYPEMBER_CHECKED_CONFIG", hc.digest(config)
+checked = os.environ.get(CHECKED) == DIGEST
 CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA, check_schema=not checked)
 if not checked:
     hc.check(CFG)
-    os.environ[CHECKED] = hc.digest(config)
+    os.environ[CHECKED] = DIGEST
 R = f"results/{CFG['scale']}"
 
 include: "workflow/rules/common.smk"
