@@ -135,6 +135,13 @@ def ua_name(lam: float) -> str:
     return f"ua_{lam:g}"
 
 
+def headline_selection(config: dict, algo: str) -> str:
+    """The selection an agent is shown with: HypEMBER's UA at the headline lambda, else mean."""
+    if algo != "hypember":
+        return SELECTION_MEAN
+    return ua_name(config["robustness"]["headline_lambda"])
+
+
 def agent_hparams(config: dict, algo: str, seed: int) -> dict:
     """Everything `hypember.agents.make` needs: shared defaults, the algorithm, the runtime."""
     return {**config["agent_defaults"], **config["algorithms"][algo], **config["runtime"],
@@ -168,10 +175,9 @@ def case_job(config: dict, env: str, algo: str) -> dict:
     """The slice of the config one fixed-case job depends on (first training seed's agent)."""
     case = config["cases"][env]
     family = config["algorithms"][algo]["family"]
-    lam = config["robustness"]["headline_lambda"]
     return {"scale": config["scale"], "env": env, "algo": algo,
             "seed": config["training"]["seeds"][0], **case,
-            "selection": ua_name(lam) if algo == "hypember" else SELECTION_MEAN,
+            "selection": headline_selection(config, algo),
             "ensemble": family == "sunrise",
             "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
 

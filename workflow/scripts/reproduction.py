@@ -67,10 +67,6 @@ def zero_action(config: dict, env: str) -> xr.Dataset:
                  selections=["mean"], episodes=job["episodes"], seed=job["eval_seed"])
 
 
-def selection_of(algo: str, headline: str) -> str:
-    return headline if algo == "hypember" else "mean"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", default="quick")
@@ -99,7 +95,7 @@ def main() -> None:
             head += " seeds beating zero |"
         print(head + "\n|" + "---|" * (head.count("|") - 1))
         for algo in train["algo"].values:
-            sel = selection_of(algo, headline)
+            sel = hc.headline_selection(config, algo)
             ret = ev["return"].sel(algo=algo, selection=sel).mean("episode").values
             row = f"| {label(algo)} | {fmt(per_seed.sel(algo=algo).values)} | {fmt(ret)} ({sel}) |"
             if env == "gyre":
@@ -118,7 +114,7 @@ def main() -> None:
             print(f"{env}, {scenario}:\n\n| agent | " + " | ".join(f"{100 * l:.0f} %" for l in levels) +
                   " |\n|---|" + "---|" * len(levels))
             for algo in block["algo"].values:
-                sel = selection_of(algo, headline)
+                sel = hc.headline_selection(config, algo)
                 m = block["return"].sel(algo=algo, selection=sel).mean(["episode", "seed"]).values
                 print(f"| {label(algo)} | " + " | ".join(f"{v:.1f}" for v in m) + " |")
             if "hypember" in block["algo"].values:
@@ -130,7 +126,7 @@ def main() -> None:
             print()
 
     print("### Claims\n")
-    claims(rob, headline)
+    claims(rob, config)
 
 
 def per_seed_return(rob, env, scenario, algo, levels, selection):
@@ -138,7 +134,8 @@ def per_seed_return(rob, env, scenario, algo, levels, selection):
     return block.sel(level=levels).mean(["episode", "level"]).values
 
 
-def claims(rob: xr.Dataset, headline: str) -> None:
+def claims(rob: xr.Dataset, config: dict) -> None:
+    headline = hc.headline_selection(config, "hypember")
     levels = rob["level"].values
     high = levels[levels >= 0.3 - 1e-9]
     low = levels[levels <= 0.1 + 1e-9]
@@ -147,7 +144,7 @@ def claims(rob: xr.Dataset, headline: str) -> None:
         for scenario in rob["scenario"].values:
             drop = {}
             for algo in algos:
-                sel = selection_of(algo, headline)
+                sel = hc.headline_selection(config, algo)
                 at0 = per_seed_return(rob, env, scenario, algo, [0.0], sel)
                 hi = per_seed_return(rob, env, scenario, algo, high, sel)
                 drop[algo] = hi - at0
@@ -165,7 +162,7 @@ def claims(rob: xr.Dataset, headline: str) -> None:
             mean = per_seed_return(rob, env, scenario, "hypember", levels[levels > 0], "mean")
             print(f"- {env}, {scenario}: HypEMBER {headline} minus HypEMBER mean (levels > 0) "
                   f"{fmt(ua - mean)}")
-        lowmeans = {a: per_seed_return(rob, env, "measurement", a, low, selection_of(a, headline))
+        lowmeans = {a: per_seed_return(rob, env, "measurement", a, low, hc.headline_selection(config, a))
                     for a in algos}
         order = sorted(algos, key=lambda a: lowmeans[a].mean(), reverse=True)
         print(f"- {env}, measurement 0-10 %: ranking " +
