@@ -144,6 +144,10 @@ cases:
     q_grid: 41            # points per unit length of the Q map over the domain
     noise_seed: 7
 
+# How the tables summarise results (a change here reruns only the figure jobs that use it).
+report:
+  training_reward_last: 0.1   # training reward (Tables 1, 3): mean of a seed's last 10 % of episodes
+
 # A scale deep-merges into everything above; only existing keys may be overridden.
 scales:
   paper: {}

@@ -1,5 +1,5 @@
 """What the figure notebooks and the reproduction report share: display names, the paper's order,
-the plot style and saving. Importing it needs neither torch nor an environment."""
+the training reward, the plot style and saving. Importing it needs neither torch nor an environment."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -23,6 +23,14 @@ def in_order(names, order=tuple(AGENT_LABELS)) -> list:
 def algos(ds) -> list:
     """A cube's algorithms in the paper's order."""
     return in_order(ds["algo"].values)
+
+
+def training_reward(returns, last_fraction: float):
+    """Per-seed training reward (Tables 1, 3): the mean return of each seed's last `last_fraction`
+    of episodes (at least one). `returns` (seed, episode), episodes past the run's end dropped.
+    Returns (per-seed rewards, the number of episodes averaged)."""
+    last = max(1, int(round(last_fraction * returns.sizes["episode"])))
+    return returns.isel(episode=slice(-last, None)).mean("episode"), last
 
 
 def set_style() -> None:

@@ -30,6 +30,7 @@ def error_of(raw, change):
     (lambda c: c["algorithms"]["sunrise"].pop("ucb_eta"), "algorithms.sunrise"),
     (lambda c: c["training"].update(seeds=[]), "training.seeds"),
     (lambda c: c["cases"]["ks"].update(algos=["td4"]), "cases.ks.algos.0"),
+    (lambda c: c["report"].update(training_reward_last=0), "report.training_reward_last"),
     (lambda c: c.update(scale="huge"), "scale"),
     (lambda c: c["scales"]["smoke"]["training"].update(seedz=[1]) or c.update(scale="smoke"),
      "scales.smoke.training.seedz"),

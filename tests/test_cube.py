@@ -115,3 +115,13 @@ def test_paper_order_puts_a_users_own_agent_last_and_keeps_its_name():
     assert in_order(["mine", "hypember", "td3", "sunrise"]) == ["td3", "sunrise", "hypember", "mine"]
     assert in_order(["combined", "ideal"], ("ideal", "measurement", "combined")) == ["ideal", "combined"]
     assert (label("polyl0_td3"), label("mine")) == ("PolyL0-TD3", "mine")
+
+
+def test_training_reward_is_each_seeds_mean_over_its_last_episodes():
+    from hypember.figures import training_reward
+
+    returns = xr.DataArray(np.arange(40.0).reshape(2, 20), dims=("seed", "episode"))
+    per_seed, last = training_reward(returns, 0.1)  # the last 2 of 20 episodes
+    assert last == 2 and per_seed.values.tolist() == [18.5, 38.5]
+    per_seed, last = training_reward(returns.isel(episode=slice(0, 4)), 0.1)  # at least one
+    assert last == 1 and per_seed.values.tolist() == [3.0, 23.0]

@@ -119,6 +119,11 @@ def test_a_noise_level_reruns_only_sweeps_and_their_figures(smoke, tmp_path):
     assert set(counts) <= {"merge_robustness", "fig_robustness", "all"}
 
 
+def test_the_training_reward_window_reruns_only_the_training_figure(smoke, tmp_path):
+    counts = rerun_counts(tmp_path, lambda c: c["report"].update(training_reward_last=0.2))
+    assert counts == {"fig_training": 1, "all": 1}
+
+
 def test_resaving_a_notebook_reruns_nothing(smoke, tmp_path):
     notebook = ROOT / "notebooks" / "train.ipynb"
     original = notebook.read_text()

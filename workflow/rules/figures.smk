@@ -22,7 +22,8 @@ rule fig_training:
         notebook=f"{R}/notebooks/fig_training.ipynb",
         text=f"{R}/logs/figures/fig_training.log",
     params:
-        papermill=figure_parameters(training=CUBES["training"]),
+        papermill=figure_parameters(training=CUBES["training"],
+                                    last_fraction=CFG["report"]["training_reward_last"]),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
     retries: RETRIES
@@ -44,7 +45,7 @@ rule fig_robustness:
         text=f"{R}/logs/figures/fig_robustness.log",
     params:
         papermill=figure_parameters(robustness=CUBES["robustness"],
-                                    headline=hc.ua_name(CFG["robustness"]["headline_lambda"])),
+                                    shown={a: hc.headline_selection(CFG, a) for a in ALGOS}),
         code=code_hash("notebooks/fig_robustness.ipynb"),
     threads: 1
     retries: RETRIES

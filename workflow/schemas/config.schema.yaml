@@ -3,7 +3,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: hypember experiment configuration
 type: object
 additionalProperties: false
-required: [scale, runtime, envs, training, agent_defaults, algorithms, robustness, cases, scales]
+required: [scale, runtime, envs, training, agent_defaults, algorithms, robustness, cases, report, scales]
 
 $defs:
   pos: {type: number, exclusiveMinimum: 0}
@@ -164,6 +164,12 @@ properties:
     properties:
       ks: {$ref: "#/$defs/case"}
       gyre: {$ref: "#/$defs/case"}
+  report:
+    type: object
+    additionalProperties: false
+    required: [training_reward_last]
+    properties:
+      training_reward_last: {type: number, exclusiveMinimum: 0, maximum: 1}
   scales:
     type: object
     minProperties: 1

@@ -20,7 +20,7 @@ from scipy.stats import bootstrap
 from hypember import config as hc
 from hypember.envs import make_vec
 from hypember.evaluate import sweep
-from hypember.figures import ENV_LABELS, in_order, label
+from hypember.figures import ENV_LABELS, in_order, label, training_reward
 
 TABLE_ORDER = ("hyperl", "hypember", "sunrise", "polyl0_td3", "td3")  # the paper's tables
 SCENARIOS = ("measurement", "misspecification", "combined")
@@ -82,8 +82,7 @@ def main() -> None:
 
     for env in train["env"].values:
         r = train["return"].sel(env=env).dropna("episode", how="all")  # the envs' lengths differ
-        last = max(1, int(round(0.1 * r.sizes["episode"])))
-        per_seed = r.isel(episode=slice(-last, None)).mean("episode")
+        per_seed, last = training_reward(r, config["report"]["training_reward_last"])
         ev = rob.sel(env=env, scenario=rob["scenario"].values[0], level=0.0)
         zero = zero_action(config, env)["return"].values.mean()
         print(f"### {env}: training reward (last {last} of {r.sizes['episode']} episodes) and "
