@@ -30,6 +30,13 @@ include: "workflow/rules/figures.smk"
 
 rule all:
     input:
+        # The per-job results as well as the figures: the quick scale's cubes, tables and
+        # figures are committed but its per-job files are not, and Snakemake builds only what a
+        # target lacks, so without these a fresh clone would find the committed results up to
+        # date and run nothing.
+        rules.merge_training.input,
+        rules.merge_robustness.input,
+        [f"{R}/cases/{env}/{algo}.nc" for env in ENVS for algo in CFG["cases"][env]["algos"]],
         rules.fig_training.output,
         rules.fig_robustness.output,
         rules.fig_cases.output,

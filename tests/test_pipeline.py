@@ -6,12 +6,13 @@ these tests run before the notebooks are validated (pytest's testpaths order: te
 import copy
 import json
 import os
+import shutil
 
 import pytest
 import xarray as xr
 import yaml
 
-from conftest import ROOT, job_counts, run_snakemake
+from conftest import ROOT, copy_project, job_counts, run_snakemake
 from hypember import config as hc
 
 
@@ -30,6 +31,18 @@ def test_paper_scale_dag_has_the_expected_jobs():
 def test_quick_scale_dry_run_is_clean():
     counts = job_counts(snakemake("-n", "--forceall", "--config", "scale=quick"))
     assert counts["train"] == 5 * 2 * 3
+
+
+def test_a_fresh_clone_runs_every_job_despite_the_committed_results(tmp_path):
+    """The quick scale's cubes, tables and figures are committed, its per-job files and Snakemake's
+    metadata are not: `snakemake` on a fresh clone must run the whole experiment, not report the
+    committed results up to date (and so ignore an edited config.yaml)."""
+    project = copy_project(tmp_path / "clone")
+    for name in ("cubes", "tables", "figures"):
+        shutil.copytree(ROOT / "results" / "quick" / name, project / "results" / "quick" / name)
+    counts = job_counts(run_snakemake(project, "-n").stdout)
+    assert counts == job_counts(snakemake("-n", "--forceall"))
+    assert counts["train"] == 5 * 2 * 3 and counts["sweep"] == 5 * 2 * 3 * 3
 
 
 def test_bad_config_fails_before_any_job(tmp_path):

@@ -80,6 +80,7 @@ rule fig_cases:
 rule hyperparameters:
     input:
         notebook=ancient("notebooks/hyperparameters.ipynb"),
+        training=CUBES["training"],  # not read: the table is redone with the results it describes
     output:
         f"{TAB}/hyperparameters.md",
         f"{TAB}/hyperparameters.csv",
