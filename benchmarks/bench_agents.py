@@ -35,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hypember import agents  # noqa: E402
+from hypember import config as hc  # noqa: E402
 from hypember.agents import select  # noqa: E402
 from hypember.agents.sunrise import squashed_gaussian  # noqa: E402
 from hypember.nets import HyperNet, PolyL0Actor  # noqa: E402
@@ -45,16 +46,9 @@ OBS_DIM, ACT_DIM = 9, 8
 CLOCK = time.process_time
 
 
-def deep_merge(base: dict, overlay: dict) -> dict:
-    out = copy.deepcopy(base)
-    for k, v in overlay.items():
-        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def scale_hparams(cfg: dict, scale: str) -> dict:
-    algos = deep_merge(cfg["algorithms"], cfg["scales"][scale].get("algorithms", {}))
-    return {name: {**cfg["agent_defaults"], **algos[name]} for name in agents.NAMES}
+    config = hc.apply_scale(cfg, scale)
+    return {name: {**config["agent_defaults"], **config["algorithms"][name]} for name in agents.NAMES}
 
 
 # ---------------------------------------------------------------------------- GEMM reference

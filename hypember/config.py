@@ -54,7 +54,10 @@ def _schema_errors(config: dict, schema_path: Path) -> list[str]:
     import jsonschema
 
     schema = yaml.safe_load(schema_path.read_text())
-    validator = jsonschema.Draft202012Validator(schema)
+    # JSON Schema counts 256.0 as an integer; the code that uses a count does not
+    strict = jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
+        "integer", lambda _, v: isinstance(v, int) and not isinstance(v, bool))
+    validator = jsonschema.validators.extend(jsonschema.Draft202012Validator, type_checker=strict)(schema)
     messages = []
     for error in sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path)):
         # oneOf/if-then errors are vague at the top; the deepest sub-error names the real key
@@ -72,27 +75,52 @@ def validate(config: dict, schema_path: Path | None = None, what: str = "config"
     errors = _schema_errors(config, schema_path)
     if errors:
         raise ConfigError(f"invalid {what}:\n  " + "\n  ".join(errors))
+    for problem in _consistency_errors(config):
+        raise ConfigError(f"invalid {what}: {problem}")
+
+
+def _consistency_errors(config: dict):
+    """What one schema key cannot say about another, each naming its key."""
     for env, case in config["cases"].items():
         missing = [a for a in case["algos"] if a not in config["algorithms"]]
         if missing:
-            raise ConfigError(f"config key 'cases.{env}.algos': unknown algorithm(s) {missing}")
+            yield f"config key 'cases.{env}.algos': unknown algorithm(s) {missing}"
+    rob, training = config["robustness"], config["training"]
+    if rob["headline_lambda"] not in rob["lambdas"]:
+        yield (f"config key 'robustness.headline_lambda': {rob['headline_lambda']} is not one of "
+               f"robustness.lambdas {rob['lambdas']} (the sweeps evaluate only those)")
+    for env, episodes in training["episodes"].items():
+        if training["warmup_episodes"] >= episodes:
+            yield (f"config key 'training.warmup_episodes': {training['warmup_episodes']} warm-up "
+                   f"episodes leave none of training.episodes.{env} = {episodes} to learn in")
+    if training["replay_size"] < training["batch_size"]:
+        yield (f"config key 'training.replay_size': {training['replay_size']} is smaller than "
+               f"training.batch_size = {training['batch_size']}")
 
 
 def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None,
             check_schema: bool = True) -> dict:
-    """The config of one scale: validated base, scale overlay merged in, validated again
-    (`check_schema=False` only merges: for a config already validated unchanged)."""
+    """The config of one scale: the base and every scale validated (a typo in a scale is found
+    before you choose it), then this scale's overlay merged in (`check_schema=False` only merges:
+    for a config already validated unchanged)."""
     if check_schema:
         validate(raw, schema_path, "config.yaml")
     scale = scale or raw["scale"]
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scale': unknown scale '{scale}'; "
                           f"choose one of {sorted(raw['scales'])}")
+    if check_schema:
+        for name in raw["scales"]:
+            merged = {**apply_scale(raw, name), "scales": raw["scales"]}
+            validate(merged, schema_path, f"scale '{name}'")
+    return apply_scale(raw, scale)
+
+
+def apply_scale(raw: dict, scale: str) -> dict:
+    """The base config with scale `scale`'s overlay deep-merged in."""
     config = deep_merge({k: v for k, v in raw.items() if k != "scales"}, raw["scales"][scale],
                         f"scales.{scale}")
     config["scale"] = scale
-    if check_schema:
-        validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
     return config
 
 
@@ -117,11 +145,20 @@ def check(config: dict) -> None:
         except ValueError as err:
             raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
     for name, env in config["envs"].items():
-        for kwargs in (env["kwargs"], {**env["kwargs"], **env["eval_kwargs"]}):
+        for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", eval_env_kwargs(config, name))):
             try:
                 gym.make(env["id"], **kwargs).close()
             except (TypeError, ValueError) as err:
-                raise ConfigError(f"config key 'envs.{name}': {err}") from err
+                raise ConfigError(f"config key 'envs.{name}.{key}': {err}") from err
+    for name, case in config["cases"].items():  # the fixed case's reset options, as its job uses them
+        options = {k: v for k, v in case["reset"].items() if k != "seed"}
+        env = gym.make(config["envs"][name]["id"], **eval_env_kwargs(config, name))
+        try:
+            env.reset(seed=case["reset"]["seed"], options=options)
+        except (TypeError, ValueError) as err:
+            raise ConfigError(f"config key 'cases.{name}.reset': {err}") from err
+        finally:
+            env.close()
 
 
 def selections(config: dict, algo: str) -> list[str]:

@@ -31,6 +31,16 @@ def error_of(raw, change):
     (lambda c: c["training"].update(seeds=[]), "training.seeds"),
     (lambda c: c["cases"]["ks"].update(algos=["td4"]), "cases.ks.algos.0"),
     (lambda c: c["report"].update(training_reward_last=0), "report.training_reward_last"),
+    (lambda c: c["robustness"].update(headline_lambda=0.3), "robustness.headline_lambda"),
+    (lambda c: c["training"].update(warmup_episodes=1000), "training.warmup_episodes"),
+    (lambda c: c["training"].update(replay_size=100), "training.replay_size"),
+    (lambda c: c["training"].update(batch_size=256.0), "training.batch_size"),
+    (lambda c: c["scales"]["paper"].update(trainin={}), "scales.paper.trainin"),  # not the chosen scale
+    (lambda c: c["scales"]["paper"].update(algorithms={"td3": {"actor_lr": -1.0}}),
+     "algorithms.td3.actor_lr"),
+    (lambda c: c["algorithms"]["polyl0_td3"]["actor"].update(degree=4), "algorithms.polyl0_td3.actor.degree"),
+    (lambda c: c["algorithms"]["hyperl"]["critic"].update(blocks=-1), "algorithms.hyperl.critic.blocks"),
+    (lambda c: c["algorithms"]["td3"]["actor"].update(type="MLP"), "algorithms.td3.actor.type"),
     (lambda c: c.update(scale="huge"), "scale"),
     (lambda c: c["scales"]["smoke"]["training"].update(seedz=[1]) or c.update(scale="smoke"),
      "scales.smoke.training.seedz"),
@@ -39,6 +49,64 @@ def error_of(raw, change):
 ])
 def test_bad_config_names_the_key(raw, change, key):
     assert f"'{key}'" in error_of(raw, change)
+
+
+def test_a_typo_in_a_network_spec_names_the_spec_and_the_word(raw):
+    message = error_of(raw, lambda c: c["algorithms"]["td3"]["actor"].update(hiden=[8]))
+    assert "'algorithms.td3.actor'" in message and "'hiden' was unexpected" in message
+    assert "expected" not in message.replace("was unexpected", "")  # not another type's branch
+
+
+@pytest.mark.parametrize("change, key, words", [
+    (lambda c: c["envs"]["ks"]["kwargs"].update(dt="0.1"), "envs.ks.kwargs", "dt='0.1' is invalid: must be a number"),
+    (lambda c: c["envs"]["gyre"]["eval_kwargs"].update(max_steps=0), "envs.gyre.eval_kwargs", "max_steps=0"),
+    (lambda c: c["cases"]["gyre"]["reset"].update(muu=0.2), "cases.gyre.reset", "muu"),
+    (lambda c: c["cases"]["ks"]["reset"].update(mu=0.9), "cases.ks.reset", "within [-0.25, 0.25]"),
+])
+def test_what_only_the_code_can_check_is_checked_before_any_job(raw, change, key, words):
+    bad = copy.deepcopy(raw)
+    change(bad)
+    with pytest.raises(hc.ConfigError) as info:
+        hc.check(hc.resolve(bad))
+    assert f"'{key}'" in str(info.value) and words in str(info.value)
+
+
+# One value per limit, on either side of it: the schema (config.yaml) and the agents' own checks
+# (hypember.agents.make) must accept and refuse the same values.
+LIMITS = [
+    ("td3", ("actor_lr",), 1.0), ("td3", ("actor_lr",), 1.5), ("td3", ("critic_lr",), 0.0),
+    ("td3", ("gamma",), 1.0), ("td3", ("tau",), 0.0), ("td3", ("policy_delay",), 0),
+    ("td3", ("explore_noise",), -0.1), ("td3", ("actor", "hidden"), []),
+    ("sunrise", ("alpha_lr",), 0.0), ("sunrise", ("alpha_lr",), 2.0), ("sunrise", ("ensemble_size",), 1),
+    ("sunrise", ("bellman_temperature",), 0.0), ("sunrise", ("bellman_temperature",), -1.0),
+    ("sunrise", ("init_alpha",), 0.0), ("sunrise", ("ucb_eta",), -0.5),
+    ("hyperl", ("actor", "generated"), []), ("hyperl", ("actor", "trunk"), []), ("hyperl", ("actor", "blocks"), -1),
+    ("polyl0_td3", ("actor", "degree"), 3), ("polyl0_td3", ("actor", "degree"), 4),
+    ("polyl0_td3", ("actor", "drop_rate"), 1.0), ("polyl0_td3", ("actor", "temperature"), 0.0),
+    ("polyl0_td3", ("actor", "l0_penalty"), -0.1),
+]
+
+
+@pytest.mark.parametrize("algo, path, value", LIMITS)
+def test_schema_and_agents_agree_on_every_limit(raw, algo, path, value):
+    from hypember.agents.common import validate_hparams
+
+    bad = copy.deepcopy(raw)
+    spec = bad["algorithms"][algo]
+    for key in path[:-1]:
+        spec = spec[key]
+    spec[path[-1]] = value
+    try:
+        hc.resolve(bad, "paper")  # the scale without overrides: both see the changed value
+        schema_accepts = True
+    except hc.ConfigError:
+        schema_accepts = False
+    try:
+        validate_hparams(algo, hc.agent_hparams(hc.resolve(bad, "paper", check_schema=False), algo, seed=0))
+        agent_accepts = True
+    except ValueError:
+        agent_accepts = False
+    assert schema_accepts == agent_accepts
 
 
 def test_wrong_family_is_rejected_before_any_job(raw):

@@ -53,8 +53,8 @@ COMMON = {
     "actor": ((lambda v: isinstance(v, dict)), "a network spec dict"),
     "critic": ((lambda v: isinstance(v, dict)), "a network spec dict"),
     "critic_loss": _choice("mse", "huber"),
-    "actor_lr": _num(0.0, lo_open=True),
-    "critic_lr": _num(0.0, lo_open=True),
+    "actor_lr": _num(0.0, 1.0, lo_open=True),
+    "critic_lr": _num(0.0, 1.0, lo_open=True),
 }
 FAMILY = {
     "td3": {
@@ -64,7 +64,7 @@ FAMILY = {
     },
     "sunrise": {
         "ensemble_size": _int(2),
-        "alpha_lr": _num(0.0),
+        "alpha_lr": _num(0.0, 1.0),
         "init_alpha": _num(0.0, lo_open=True),
         "log_std_bounds": ((lambda v: isinstance(v, (list, tuple)) and len(v) == 2
                             and all(_is_num(x) and math.isfinite(x) for x in v) and v[0] < v[1]),

@@ -7,6 +7,9 @@ the physics exists once.
 
 from __future__ import annotations
 
+import inspect
+import numbers
+
 import gymnasium as gym
 import numpy as np
 
@@ -15,6 +18,26 @@ def check(ok: bool, name: str, value, allowed: str) -> None:
     """Raise a ValueError naming the argument, its value and what is allowed."""
     if not ok:
         raise ValueError(f"{name}={value!r} is invalid: must be {allowed}")
+
+
+def _real(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def check_kinds(init, args: dict) -> None:
+    """Every argument of `init` given in `args` is of its default's kind (a number, a string, a
+    sequence of that many numbers), so that a value like dt="0.1" is named, not a TypeError."""
+    for name, param in inspect.signature(init).parameters.items():
+        default, value = param.default, args.get(name)
+        if name not in args or isinstance(default, bool):
+            continue
+        if _real(default):
+            check(_real(value), name, value, "a number")
+        elif isinstance(default, str):
+            check(isinstance(value, str), name, value, "a string")
+        elif isinstance(default, tuple):
+            check(isinstance(value, (list, tuple, np.ndarray)) and len(value) == len(default)
+                  and all(_real(x) for x in value), name, value, f"a sequence of {len(default)} numbers")
 
 
 def make_vec(name: str, n: int, **kwargs):

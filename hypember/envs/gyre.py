@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, check
+from hypember.envs import BatchView, check, check_kinds
 
 
 def _f_terms(x, t, beta, omega):
@@ -52,6 +52,7 @@ class GyreVecEnv(gym.vector.VectorEnv):
     def __init__(self, num_envs: int = 1, *, A=0.1, dt=0.1, max_speed=0.4, max_steps=801,
                  target_radius_sq=0.005, action_cost=0.4, beta_range=(0.1, 0.4),
                  omega_range=(0.5, 2.0943951023931953), x_range=(0.1, 1.9), y_range=(0.1, 0.9)):
+        check_kinds(GyreVecEnv.__init__, locals())
         check(int(num_envs) == num_envs and num_envs >= 1, "num_envs", num_envs, "an integer >= 1")
         positive = {"A": A, "dt": dt, "max_speed": max_speed, "target_radius_sq": target_radius_sq}
         for name, value in positive.items():

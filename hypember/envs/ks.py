@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, check
+from hypember.envs import BatchView, check, check_kinds
 
 
 MAX_REFINEMENT = 64  # beyond this the state is lost anyway and _check_finite reports it
@@ -246,6 +246,7 @@ class KSEnv(BatchView):
 
 def _validate(a: dict) -> None:
     """Constructor argument checks, each naming the argument and its allowed range."""
+    check_kinds(KSVecEnv.__init__, a)
     check(a["L"] > 0, "L", a["L"], "> 0")
     check(int(a["n_grid"]) == a["n_grid"] and a["n_grid"] >= 8 and a["n_grid"] % 2 == 0, "n_grid",
           a["n_grid"], "an even integer >= 8")

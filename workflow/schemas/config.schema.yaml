@@ -13,6 +13,7 @@ $defs:
   range: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
   level: {type: number, minimum: 0, maximum: 1}
   widths: {type: array, items: {$ref: "#/$defs/posint"}, minItems: 1}
+  widths0: {type: array, items: {$ref: "#/$defs/posint"}}   # may be empty: no hidden layer
   env:
     type: object
     additionalProperties: false
@@ -23,29 +24,37 @@ $defs:
       eval_kwargs: {type: object}
   algo_name: {enum: [td3, hyperl, polyl0_td3, sunrise, hypember]}
   net:
+    # one branch per type (if/then, not oneOf: an error then names the key inside the chosen type)
     type: object
     required: [type]
-    oneOf:
-      - properties: {type: {const: mlp}, hidden: {$ref: "#/$defs/widths"}}
-        required: [hidden]
-        additionalProperties: false
-      - properties:
-          type: {const: hyper}
-          trunk: {$ref: "#/$defs/widths"}
-          blocks: {type: integer, minimum: 0}
-          generated: {$ref: "#/$defs/widths"}
-        required: [trunk, blocks, generated]
-        additionalProperties: false
-      - properties:
-          type: {const: poly}
-          degree: {type: integer, minimum: 1, maximum: 3}
-          drop_rate: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-          temperature: {$ref: "#/$defs/pos"}
-          stretch: {$ref: "#/$defs/range"}
-          l0_weight_decay: {$ref: "#/$defs/nonneg"}
-          l0_penalty: {$ref: "#/$defs/nonneg"}
-        required: [degree, drop_rate, temperature, stretch, l0_weight_decay, l0_penalty]
-        additionalProperties: false
+    properties: {type: {enum: [mlp, hyper, poly]}}
+    allOf:
+      - if: {required: [type], properties: {type: {const: mlp}}}
+        then:
+          properties: {type: true, hidden: {$ref: "#/$defs/widths0"}}
+          required: [hidden]
+          additionalProperties: false
+      - if: {required: [type], properties: {type: {const: hyper}}}
+        then:
+          properties:
+            type: true
+            trunk: {$ref: "#/$defs/widths"}
+            blocks: {type: integer, minimum: 0}
+            generated: {$ref: "#/$defs/widths0"}
+          required: [trunk, blocks, generated]
+          additionalProperties: false
+      - if: {required: [type], properties: {type: {const: poly}}}
+        then:
+          properties:
+            type: true
+            degree: {type: integer, minimum: 1, maximum: 3}
+            drop_rate: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+            temperature: {$ref: "#/$defs/pos"}
+            stretch: {$ref: "#/$defs/range"}
+            l0_weight_decay: {$ref: "#/$defs/nonneg"}
+            l0_penalty: {$ref: "#/$defs/nonneg"}
+          required: [degree, drop_rate, temperature, stretch, l0_weight_decay, l0_penalty]
+          additionalProperties: false
   algorithm:
     type: object
     required: [family, actor, critic, critic_loss, actor_lr, critic_lr]
@@ -63,11 +72,11 @@ $defs:
       target_noise: {$ref: "#/$defs/nonneg"}
       noise_clip: {$ref: "#/$defs/nonneg"}
       ensemble_size: {type: integer, minimum: 2}
-      alpha_lr: {$ref: "#/$defs/lr"}
+      alpha_lr: {type: number, minimum: 0, maximum: 1}   # 0: a fixed entropy coefficient
       init_alpha: {$ref: "#/$defs/pos"}
       log_std_bounds: {$ref: "#/$defs/range"}
       ucb_eta: {$ref: "#/$defs/nonneg"}
-      bellman_temperature: {$ref: "#/$defs/pos"}
+      bellman_temperature: {$ref: "#/$defs/nonneg"}     # 0: unweighted backups
     additionalProperties: false
     if: {properties: {family: {const: td3}}}
     then: {required: [explore_noise, target_noise, noise_clip]}
