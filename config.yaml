@@ -1,5 +1,5 @@
 # hypember: the whole experiment in one file (the single source of truth).
-# Base values are the paper's (PROTOCOL.md); a scale below only overrides budgets, sizes and,
+# Base values are the paper's (docs/PROTOCOL.md); a scale below only overrides budgets, sizes and,
 # where a budget a hundred times shorter needs it, learning rates. Select with --config scale=NAME.
 scale: quick
 
