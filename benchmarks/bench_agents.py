@@ -268,14 +268,14 @@ def count_flops(update, batch, delay: int) -> float:
     return fc.get_total_flops() / delay
 
 
-def act_latency(agent, mode: str, n: int = 100) -> float:
+def act_latency(agent, mode: str, lam: float | None = None, n: int = 100) -> float:
     obs = np.random.default_rng(0).normal(size=OBS_DIM).astype(np.float32)
     for _ in range(10):
-        agent.act(obs, mode=mode)
+        agent.act(obs, mode=mode, lam=lam)
     times = []
     for _ in range(n):
         t = CLOCK()
-        agent.act(obs, mode=mode)
+        agent.act(obs, mode=mode, lam=lam)
         times.append(CLOCK() - t)
     return statistics.median(times)
 
@@ -332,7 +332,8 @@ def main(argv=None) -> int:
                 naive = (NaiveSunrise if name in agents.SUNRISE_NAMES else NaiveTD3)(hps[name])
                 naive_sec = time_updates(naive.update, batch, args.budget)
             lat = {m: act_latency(agent, m) for m in ("explore", "mean")}
-            lat["ua"] = act_latency(agent, "ua") if agent.ensemble else math.nan
+            lat["ua"] = (act_latency(agent, "ua", cfg["robustness"]["headline_lambda"]) if agent.ensemble
+                         else math.nan)
             row = {"scale": scale, "agent": name, "updates_per_s": 1 / sec, "gflop_per_update": flops / 1e9,
                    "gemm_fraction": flops / sec / 1e9 / gemm, "naive_updates_per_s": 1 / naive_sec,
                    "speedup_vs_naive": naive_sec / sec,

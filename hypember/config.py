@@ -144,7 +144,12 @@ def check(config: dict) -> None:
             validate_hparams(algo, agent_hparams(config, algo, seed=0))
         except ValueError as err:
             raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
+    from hypember.envs import parameters
+
     for name, env in config["envs"].items():
+        missing = [p for p in parameters(name) if p not in env["kwargs"]]
+        if missing:  # the constructor's defaults are for the Python API, never a silent fallback
+            raise ConfigError(f"config key 'envs.{name}.kwargs': missing {missing}")
         for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", eval_env_kwargs(config, name))):
             try:
                 gym.make(env["id"], **kwargs).close()

@@ -183,10 +183,11 @@ def test_api_shapes_bounds_and_update(name):
     obs = np.random.default_rng(0).normal(size=(5, 3)).astype(np.float32)
     modes = ["explore", "mean"] + (["ua"] if agent.ensemble else [])
     for mode in modes:
-        a = agent.act(obs, mode=mode)
+        lam = 0.25 if mode == "ua" else None
+        a = agent.act(obs, mode=mode, lam=lam)
         assert a.shape == (5, 2) and a.dtype == np.float32
         assert np.all(a >= ACT.low) and np.all(a <= ACT.high)
-        one = agent.act(obs[0], mode=mode)
+        one = agent.act(obs[0], mode=mode, lam=lam)
         assert one.shape == (2,) and one.dtype == np.float32
     q = agent.q_values(obs, agent.act(obs, "mean"))
     assert q.shape == ((3 if agent.ensemble else 2), 5)
@@ -214,6 +215,8 @@ def test_td3_ua_mode_is_an_error_and_bad_mode():
         make("td3").act(np.zeros(3), mode="ua")
     with pytest.raises(ValueError, match="mode"):
         make("sunrise").act(np.zeros(3), mode="greedy")
+    with pytest.raises(ValueError, match="'ua' needs lam"):  # no default lambda hidden in code
+        make("sunrise").act(np.zeros(3), mode="ua")
 
 
 def test_same_seed_same_agent_and_reproducible_exploration():

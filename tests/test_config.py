@@ -61,6 +61,7 @@ def test_a_typo_in_a_network_spec_names_the_spec_and_the_word(raw):
     (lambda c: c["envs"]["ks"]["kwargs"].update(dt="0.1"), "envs.ks.kwargs", "dt='0.1' is invalid: must be a number"),
     (lambda c: c["envs"]["gyre"]["eval_kwargs"].update(max_steps=0), "envs.gyre.eval_kwargs", "max_steps=0"),
     (lambda c: c["cases"]["gyre"]["reset"].update(muu=0.2), "cases.gyre.reset", "muu"),
+    (lambda c: c["envs"]["ks"]["kwargs"].pop("dt"), "envs.ks.kwargs", "missing ['dt']"),
     (lambda c: c["cases"]["ks"]["reset"].update(mu=0.9), "cases.ks.reset", "within [-0.25, 0.25]"),
 ])
 def test_what_only_the_code_can_check_is_checked_before_any_job(raw, change, key, words):

@@ -8,7 +8,8 @@ precision ("fp32" | "bf16", default "fp32"), seed (int, default 0) and threads (
 default None: leave torch's thread count alone). A missing, unknown or ill-typed key is a
 ValueError naming it.
 
-An agent has act(obs, mode="explore"|"mean"|"ua", lam=0.25) -> float32 actions in the action Box,
+An agent has act(obs, mode="explore"|"mean"|"ua", lam=None) -> float32 actions in the action Box
+(lam, a number >= 0, only and always for "ua"),
 update(batch) -> dict of floats, q_values(obs, actions) -> (members, batch),
 state_dict() / load_state_dict(sd).
 """

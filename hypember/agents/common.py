@@ -306,7 +306,7 @@ class AgentBase:
         self.generator.set_state(sd["rng"].cpu() if isinstance(sd["rng"], torch.Tensor) else sd["rng"])
 
     # ---- interface -------------------------------------------------------------------------
-    def act(self, obs, mode: str = "explore", lam: float = 0.25) -> np.ndarray:
+    def act(self, obs, mode: str = "explore", lam: float | None = None) -> np.ndarray:
         raise NotImplementedError
 
     def update(self, batch: dict) -> dict:

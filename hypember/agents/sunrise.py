@@ -95,7 +95,7 @@ class SunriseAgent(AgentBase):
         return squashed_gaussian(self.actor(obs), self.hparams["log_std_bounds"], None)[0]
 
     @torch.no_grad()
-    def act(self, obs, mode: str = "explore", lam: float = 0.25) -> np.ndarray:
+    def act(self, obs, mode: str = "explore", lam: float | None = None) -> np.ndarray:
         o, single = self._obs(obs)
         with self.autocast():
             if mode == "explore":
@@ -106,7 +106,8 @@ class SunriseAgent(AgentBase):
                 a = select.mean_select(self._means(o))
             elif mode == "ua":
                 if not isinstance(lam, (int, float)) or isinstance(lam, bool) or lam < 0:
-                    raise ValueError(f"agent {self.name!r}: lam must be a number >= 0, got {lam!r}")
+                    raise ValueError(f"agent {self.name!r}: act mode 'ua' needs lam, a number >= 0 "
+                                     f"(config.yaml: robustness.lambdas), got {lam!r}")
                 cands = self._means(o)
                 a = select.ua_select(cands, self.critic(o, cands[None]).float(), float(lam))
             else:

@@ -57,7 +57,7 @@ class TD3Agent(AgentBase):
         return torch.tanh(out[0].float())
 
     @torch.no_grad()
-    def act(self, obs, mode: str = "explore", lam: float = 0.25) -> np.ndarray:
+    def act(self, obs, mode: str = "explore", lam: float | None = None) -> np.ndarray:
         if mode not in ("explore", "mean"):
             raise ValueError(f"agent {self.name!r}: act mode must be 'explore' or 'mean' "
                              f"(mode {mode!r}: 'ua' needs an ensemble), got {mode!r}")

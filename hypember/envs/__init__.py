@@ -40,15 +40,26 @@ def check_kinds(init, args: dict) -> None:
                   and all(_real(x) for x in value), name, value, f"a sequence of {len(default)} numbers")
 
 
-def make_vec(name: str, n: int, **kwargs):
-    """Batched environment ``name`` in {"ks", "gyre"} with ``n`` episodes stepped together."""
+def vec_class(name: str):
+    """The batched environment class of ``name`` in {"ks", "gyre"}."""
     if name == "ks":
         from hypember.envs.ks import KSVecEnv as cls
     elif name == "gyre":
         from hypember.envs.gyre import GyreVecEnv as cls
     else:
         raise ValueError(f"name={name!r} is invalid: must be one of 'ks', 'gyre'")
-    return cls(n, **kwargs)
+    return cls
+
+
+def make_vec(name: str, n: int, **kwargs):
+    """Batched environment ``name`` with ``n`` episodes stepped together."""
+    return vec_class(name)(n, **kwargs)
+
+
+def parameters(name: str) -> list[str]:
+    """The constructor arguments of environment ``name`` that config.yaml sets (all but num_envs)."""
+    names = inspect.signature(vec_class(name).__init__).parameters
+    return [p for p in names if p not in ("self", "num_envs")]
 
 
 class BatchView(gym.Env):
