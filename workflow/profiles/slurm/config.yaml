@@ -31,9 +31,12 @@ default-resources:
 set-resources:
   train:
     # 5 algorithms x 2 environments x 5 seeds, each up to 5000 episodes x 100 updates with the
-    # paper's networks (2x1024 ensembles, 256-512-1024 hypernetwork trunks): hours on one GPU
-    # each, so it asks for one; a CPU-only cluster drops the GPU request:
+    # paper's networks (2x1024 ensembles, 256-512-1024 hypernetwork trunks): one GPU and 24 h
+    # each (an estimate, not yet measured on a GPU). A CPU-only cluster drops the GPU request,
     #   --set-resources train:gpu=0 train:runtime=4320
+    # but on one core a paper-scale HypEMBER seed needs about 75 h (KS) and 375 h (gyre) of
+    # updates (README, Speed). A job stopped at its time limit resumes from its checkpoint when
+    # submitted again, so chain 72 h allocations with more retries: --retries 6.
     runtime: 1440              # 24 h
     mem_mb: 12000              # replay buffer (1e6 transitions, float32) + networks + optimiser
     cpus_per_task: 2           # environment stepping on the CPU beside the GPU updates
