@@ -28,7 +28,6 @@ rule cases:
         papermill=case_parameters,
         code=code_hash("notebooks/cases.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL
 

@@ -5,10 +5,17 @@ ENVS = list(CFG["envs"])
 ALGOS = list(CFG["algorithms"])
 SEEDS = CFG["training"]["seeds"]
 SCENARIOS = CFG["robustness"]["scenarios"]
-# A failed job is retried once (parallel kernel start-ups can race), by the main snakemake only:
-# a cluster job runs two nested snakemakes (the job step and its task) that would each retry it
-# again inside the same allocation.
-RETRIES = 1 if workflow.is_main_process else 0
+# A failed job is retried at least once (parallel kernel start-ups can race), or as often as
+# --retries (or a profile) says, so that a training job can chain time-limited allocations: set
+# when the run starts, since the command line's value is unknown while the rules are parsed, and
+# by the main snakemake only, as the snakemakes a cluster job runs inside (the job step and its
+# task) would each retry it again within the same allocation.
+onstart:
+    if workflow.is_main_process:
+        for rule in workflow.rules:
+            rule.restart_times = max(1, workflow.execution_settings.retries)
+
+
 CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f"cases_{e}" for e in ENVS))}
 
 wildcard_constraints:

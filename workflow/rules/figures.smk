@@ -26,7 +26,6 @@ rule fig_training:
                                     last_fraction=CFG["report"]["training_reward_last"]),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL
 
@@ -48,7 +47,6 @@ rule fig_robustness:
                                     shown={a: hc.headline_selection(CFG, a) for a in ALGOS}),
         code=code_hash("notebooks/fig_robustness.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL
 
@@ -72,7 +70,6 @@ rule fig_cases:
                                     gyre_A=CFG["envs"]["gyre"]["kwargs"]["A"]),
         code=code_hash("notebooks/fig_cases.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL
 
@@ -92,6 +89,5 @@ rule hyperparameters:
                              config={k: CFG[k] for k in ("training", "agent_defaults", "algorithms")}),
         code=code_hash("notebooks/hyperparameters.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL

@@ -26,7 +26,6 @@ rule sweep:
         papermill=sweep_parameters,
         code=code_hash("notebooks/sweep.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL
 

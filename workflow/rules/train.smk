@@ -29,7 +29,6 @@ rule train:
         papermill=train_parameters,
         code=code_hash("notebooks/train.ipynb"),
     threads: 1
-    retries: RETRIES
     shell:
         PAPERMILL
 

@@ -16,7 +16,7 @@ jobs: 250                      # Slurm jobs queued or running at once
 max-jobs-per-timespan: 10/1s   # be kind to slurmctld
 latency-wait: 60               # shared file systems can lag behind the job's end
 rerun-incomplete: true
-retries: 1                     # a failed job is submitted once more (the papermill rules' RETRIES says so too)
+retries: 1                     # a failed job is submitted once more (common.smk: at least once, or --retries)
 show-failed-logs: true         # print the failed job's log (the papermill text log)
 keep-going: true               # one failed seed does not stop the other jobs
 printshellcmds: false
