@@ -3,6 +3,7 @@
 #   snakemake --cores 2 --config scale=smoke    the whole DAG in minutes
 #   snakemake --profile workflow/profiles/slurm --config scale=paper
 import os
+import sys
 from pathlib import Path
 
 from hypember import config as hc
@@ -15,8 +16,11 @@ configfile: "config.yaml"
 # the one the main snakemake checked: its digest travels in the job's environment.
 CHECKED, DIGEST = "HYPEMBER_CHECKED_CONFIG", hc.digest(config)
 checked = os.environ.get(CHECKED) == DIGEST
-CFG = hc.resolve(dict(config), schema_path=Path(workflow.basedir) / hc.SCHEMA, check_schema=not checked)
+SCHEMA = Path(workflow.basedir) / hc.SCHEMA
+CFG = hc.resolve(dict(config), schema_path=SCHEMA, check_schema=not checked)
 if not checked:
+    for problem in hc.other_scale_problems(dict(config), CFG["scale"], SCHEMA):
+        print(f"WARNING (a scale this run does not use): {problem}", file=sys.stderr)
     hc.check(CFG)
     os.environ[CHECKED] = DIGEST
 R = f"results/{CFG['scale']}"

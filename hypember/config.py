@@ -100,20 +100,31 @@ def _consistency_errors(config: dict):
 
 def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None,
             check_schema: bool = True) -> dict:
-    """The config of one scale: the base and every scale validated (a typo in a scale is found
-    before you choose it), then this scale's overlay merged in (`check_schema=False` only merges:
-    for a config already validated unchanged)."""
+    """The config of one scale: validated base, scale overlay merged in, validated again
+    (`check_schema=False` only merges: for a config already validated unchanged)."""
     if check_schema:
         validate(raw, schema_path, "config.yaml")
     scale = scale or raw["scale"]
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scale': unknown scale '{scale}'; "
                           f"choose one of {sorted(raw['scales'])}")
+    config = apply_scale(raw, scale)
     if check_schema:
-        for name in raw["scales"]:
-            merged = {**apply_scale(raw, name), "scales": raw["scales"]}
-            validate(merged, schema_path, f"scale '{name}'")
-    return apply_scale(raw, scale)
+        validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
+    return config
+
+
+def other_scale_problems(raw: dict, scale: str, schema_path: Path | None = None) -> list[str]:
+    """What is wrong with the scales other than `scale`: a typo there is found before you choose
+    that scale, but need not stop a run of this one (the Snakefile prints them as warnings)."""
+    problems = []
+    for name in raw["scales"]:
+        if name != scale:
+            try:
+                resolve(raw, name, schema_path)
+            except ConfigError as err:
+                problems.append(str(err))
+    return problems
 
 
 def apply_scale(raw: dict, scale: str) -> dict:

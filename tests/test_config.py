@@ -35,9 +35,6 @@ def error_of(raw, change):
     (lambda c: c["training"].update(warmup_episodes=1000), "training.warmup_episodes"),
     (lambda c: c["training"].update(replay_size=100), "training.replay_size"),
     (lambda c: c["training"].update(batch_size=256.0), "training.batch_size"),
-    (lambda c: c["scales"]["paper"].update(trainin={}), "scales.paper.trainin"),  # not the chosen scale
-    (lambda c: c["scales"]["paper"].update(algorithms={"td3": {"actor_lr": -1.0}}),
-     "algorithms.td3.actor_lr"),
     (lambda c: c["algorithms"]["polyl0_td3"]["actor"].update(degree=4), "algorithms.polyl0_td3.actor.degree"),
     (lambda c: c["algorithms"]["hyperl"]["critic"].update(blocks=-1), "algorithms.hyperl.critic.blocks"),
     (lambda c: c["algorithms"]["td3"]["actor"].update(type="MLP"), "algorithms.td3.actor.type"),
@@ -49,6 +46,21 @@ def error_of(raw, change):
 ])
 def test_bad_config_names_the_key(raw, change, key):
     assert f"'{key}'" in error_of(raw, change)
+
+
+@pytest.mark.parametrize("change, key", [
+    (lambda c: c["scales"]["paper"].update(trainin={}), "scales.paper.trainin"),
+    (lambda c: c["scales"]["paper"].update(algorithms={"td3": {"actor_lr": -1.0}}), "algorithms.td3.actor_lr"),
+])
+def test_a_broken_scale_you_did_not_choose_is_reported_and_an_error_once_chosen(raw, change, key):
+    bad = copy.deepcopy(raw)
+    change(bad)
+    assert hc.resolve(bad)["scale"] == "quick"
+    problems = hc.other_scale_problems(bad, "quick")
+    assert len(problems) == 1 and f"'{key}'" in problems[0]
+    with pytest.raises(hc.ConfigError, match=f"'{key}'"):
+        hc.resolve(bad, "paper")
+    assert hc.other_scale_problems(raw, "quick") == []
 
 
 def test_a_typo_in_a_network_spec_names_the_spec_and_the_word(raw):

@@ -55,6 +55,15 @@ def test_bad_config_fails_before_any_job(tmp_path):
     assert "Job stats" not in out
 
 
+def test_a_broken_scale_this_run_does_not_use_is_a_warning(tmp_path):
+    raw = yaml.safe_load((ROOT / "config.yaml").read_text())
+    raw["scales"]["paper"]["trainin"] = {}
+    other = tmp_path / "other.yaml"
+    other.write_text(yaml.safe_dump(raw))
+    out = snakemake("-n", "--configfile", str(other), "--config", "scale=smoke")  # succeeds
+    assert "WARNING (a scale this run does not use)" in out and "'scales.paper.trainin'" in out
+
+
 def test_a_job_whose_config_changed_after_the_check_is_checked_again(tmp_path):
     """Jobs skip the checks only for the config the main snakemake checked (its digest in the
     environment): a config.yaml edited between submission and a job's start is validated."""
