@@ -184,4 +184,5 @@ def test_schema_knows_exactly_the_agents_the_package_builds():
 
     schema = yaml.safe_load((hc.project_root() / hc.SCHEMA).read_text())
     names = set(agents.NAMES)
-    assert set(schema["$defs"]["algo_name"]["enum"]) == names == set(AGENT_LABELS) == set(agents.NETWORKS)
+    assert set(schema["$defs"]["algo_name"]["enum"]) == names == set(agents.NETWORKS)
+    assert set(AGENT_LABELS) <= names  # a display name is optional (a user's agent keeps its own)

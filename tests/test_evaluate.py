@@ -39,7 +39,7 @@ class Spy:
     def __init__(self, agent):
         self.agent, self.calls = agent, []
 
-    def act(self, obs, mode, lam=0.25):
+    def act(self, obs, mode, lam=None):
         self.calls.append((mode, lam, obs.copy()))
         return self.agent.act(obs, mode=mode, lam=lam)
 
@@ -65,7 +65,7 @@ def test_common_random_numbers(gyre_agent):
     evaluate.sweep(spy, "gyre", GYRE, scenario="misspecification", levels=[0.0, 0.3],
                    selections=["mean", "ua_0.5"], episodes=5, seed=3)
     first, _ = make_vec("gyre", 5, **GYRE).reset(seed=3)
-    assert [c[:2] for c in spy.calls[:2]] == [("mean", 0.25), ("ua", 0.5)]
+    assert [c[:2] for c in spy.calls[:2]] == [("mean", None), ("ua", 0.5)]
     for _, _, obs in spy.calls[:2]:  # first step: all levels of one selection in one call
         np.testing.assert_array_equal(obs.reshape(2, 5, -1), np.stack([first, first]))
 

@@ -162,6 +162,6 @@ if __name__ == "__main__":  # tuning aid: python tests/test_learning.py [names..
         t = time.perf_counter()
         agent = agents.make(name, env.observation_space, env.action_space, **hparams(name, **extra))
         train(agent, env, EPISODES, WARMUP)
-        res = {m: evaluate(env, lambda o: agent.act(o, mode=m))
+        res = {m: evaluate(env, lambda o: agent.act(o, mode=m, lam=0.25 if m == "ua" else None))
                for m in (["mean", "ua"] if agent.ensemble else ["mean"])}
         print(name, res, f"{time.perf_counter() - t:.1f} s", flush=True)
