@@ -46,11 +46,6 @@ OBS_DIM, ACT_DIM = 9, 8
 CLOCK = time.process_time
 
 
-def scale_hparams(cfg: dict, scale: str) -> dict:
-    config = hc.apply_scale(cfg, scale)
-    return {name: {**config["agent_defaults"], **config["algorithms"][name]} for name in agents.NAMES}
-
-
 # ---------------------------------------------------------------------------- GEMM reference
 def gemm_gflops(threads: int, dtype=torch.float32, n: int = 1024, seconds: float = 0.6) -> float:
     old = torch.get_num_threads()
@@ -318,9 +313,9 @@ def main(argv=None) -> int:
     print(header)
     print("-" * len(header))
     for scale in scales:
-        hps = scale_hparams(cfg, scale)
+        config = hc.apply_scale(cfg, scale)
         for name in names:
-            hp = {**hps[name], "seed": 0, "device": "cpu", "threads": args.threads}
+            hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": args.threads}
             agent = agents.make(name, obs_space, act_space, **hp)
             delay = hp["policy_delay"]
             flops = count_flops(agent.update, batch, delay)
@@ -329,10 +324,10 @@ def main(argv=None) -> int:
             sec_bf = time_updates(bf.update, batch, args.budget)
             naive_sec = math.nan
             if not args.no_naive:
-                naive = (NaiveSunrise if name in agents.SUNRISE_NAMES else NaiveTD3)(hps[name])
+                naive = (NaiveSunrise if name in agents.SUNRISE_NAMES else NaiveTD3)(hp)
                 naive_sec = time_updates(naive.update, batch, args.budget)
             lat = {m: act_latency(agent, m) for m in ("explore", "mean")}
-            lat["ua"] = (act_latency(agent, "ua", cfg["robustness"]["headline_lambda"]) if agent.ensemble
+            lat["ua"] = (act_latency(agent, "ua", config["robustness"]["headline_lambda"]) if agent.ensemble
                          else math.nan)
             row = {"scale": scale, "agent": name, "updates_per_s": 1 / sec, "gflop_per_update": flops / 1e9,
                    "gemm_fraction": flops / sec / 1e9 / gemm, "naive_updates_per_s": 1 / naive_sec,

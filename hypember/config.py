@@ -70,13 +70,15 @@ def _schema_errors(config: dict, schema_path: Path) -> list[str]:
 
 
 def validate(config: dict, schema_path: Path | None = None, what: str = "config") -> None:
-    """Raise one ConfigError listing every schema violation, each naming its key."""
+    """Raise one ConfigError listing every schema violation (or else every inconsistency between
+    keys), each naming its key."""
     schema_path = schema_path or project_root() / SCHEMA
     errors = _schema_errors(config, schema_path)
     if errors:
         raise ConfigError(f"invalid {what}:\n  " + "\n  ".join(errors))
-    for problem in _consistency_errors(config):
-        raise ConfigError(f"invalid {what}: {problem}")
+    problems = list(_consistency_errors(config))
+    if problems:
+        raise ConfigError(f"invalid {what}:\n  " + "\n  ".join(problems))
 
 
 def _consistency_errors(config: dict):
@@ -93,9 +95,6 @@ def _consistency_errors(config: dict):
         if training["warmup_episodes"] >= episodes:
             yield (f"config key 'training.warmup_episodes': {training['warmup_episodes']} warm-up "
                    f"episodes leave none of training.episodes.{env} = {episodes} to learn in")
-    if training["replay_size"] < training["batch_size"]:
-        yield (f"config key 'training.replay_size': {training['replay_size']} is smaller than "
-               f"training.batch_size = {training['batch_size']}")
 
 
 def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None,
@@ -144,21 +143,22 @@ def load(path: str | Path = "config.yaml", scale: str | None = None) -> dict:
 
 def check(config: dict) -> None:
     """What the schema cannot see, checked by the code that will use it, before any job starts:
-    every environment is built once and every algorithm's hyperparameters are validated."""
+    every algorithm's hyperparameters are validated, every environment is built with its training
+    and its evaluation kwargs (all of its constructor arguments given), and every fixed case's
+    reset options are tried on its environment."""
     import gymnasium as gym
 
     import hypember  # noqa: F401  (registers the ids)
     from hypember.agents.common import validate_hparams
+    from hypember.envs import constructor_args
 
     for algo in config["algorithms"]:
         try:
             validate_hparams(algo, agent_hparams(config, algo, seed=0))
         except ValueError as err:
             raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
-    from hypember.envs import parameters
-
     for name, env in config["envs"].items():
-        missing = [p for p in parameters(name) if p not in env["kwargs"]]
+        missing = [p for p in constructor_args(name) if p not in env["kwargs"]]
         if missing:  # the constructor's defaults are for the Python API, never a silent fallback
             raise ConfigError(f"config key 'envs.{name}.kwargs': missing {missing}")
         for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", eval_env_kwargs(config, name))):

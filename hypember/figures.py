@@ -2,6 +2,7 @@
 the training reward, the plot style and saving. Importing it needs neither torch nor an environment."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 AGENT_LABELS = {"td3": "TD3", "hyperl": "HypeRL", "polyl0_td3": "PolyL0-TD3", "sunrise": "SUNRISE",
@@ -27,9 +28,9 @@ def algos(ds) -> list:
 
 def training_reward(returns, last_fraction: float):
     """Per-seed training reward (Tables 1, 3): the mean return of each seed's last `last_fraction`
-    of episodes (at least one). `returns` (seed, episode), episodes past the run's end dropped.
-    Returns (per-seed rewards, the number of episodes averaged)."""
-    last = max(1, int(round(last_fraction * returns.sizes["episode"])))
+    of episodes (rounded half up, at least one). `returns` (..., episode), episodes past the run's
+    end dropped. Returns (the rewards, dims of `returns` but episode; the episodes averaged)."""
+    last = max(1, math.floor(last_fraction * returns.sizes["episode"] + 0.5))
     return returns.isel(episode=slice(-last, None)).mean("episode"), last
 
 

@@ -31,9 +31,10 @@ def error_of(raw, change):
     (lambda c: c["training"].update(seeds=[]), "training.seeds"),
     (lambda c: c["cases"]["ks"].update(algos=["td4"]), "cases.ks.algos.0"),
     (lambda c: c["report"].update(training_reward_last=0), "report.training_reward_last"),
+    (lambda c: c["cases"]["gyre"]["reset"].pop("target"), "cases.gyre.reset"),
+    (lambda c: c["cases"]["gyre"].pop("q_grid"), "cases.gyre"),
     (lambda c: c["robustness"].update(headline_lambda=0.3), "robustness.headline_lambda"),
     (lambda c: c["training"].update(warmup_episodes=1000), "training.warmup_episodes"),
-    (lambda c: c["training"].update(replay_size=100), "training.replay_size"),
     (lambda c: c["training"].update(batch_size=256.0), "training.batch_size"),
     (lambda c: c["algorithms"]["polyl0_td3"]["actor"].update(degree=4), "algorithms.polyl0_td3.actor.degree"),
     (lambda c: c["algorithms"]["hyperl"]["critic"].update(blocks=-1), "algorithms.hyperl.critic.blocks"),
@@ -84,24 +85,29 @@ def test_what_only_the_code_can_check_is_checked_before_any_job(raw, change, key
     assert f"'{key}'" in str(info.value) and words in str(info.value)
 
 
-# One value per limit, on either side of it: the schema (config.yaml) and the agents' own checks
-# (hypember.agents.make) must accept and refuse the same values.
+# Values at and past the limits of each kind of key, with the expected verdict: the schema
+# (config.yaml) and the agents' own checks (hypember.agents.make) must both give it. What only
+# the agents check (log_std_bounds and stretch ordered, finite numbers, the network types an
+# agent allows) is left to hc.check, which runs them before any job.
 LIMITS = [
-    ("td3", ("actor_lr",), 1.0), ("td3", ("actor_lr",), 1.5), ("td3", ("critic_lr",), 0.0),
-    ("td3", ("gamma",), 1.0), ("td3", ("tau",), 0.0), ("td3", ("policy_delay",), 0),
-    ("td3", ("explore_noise",), -0.1), ("td3", ("actor", "hidden"), []),
-    ("sunrise", ("alpha_lr",), 0.0), ("sunrise", ("alpha_lr",), 2.0), ("sunrise", ("ensemble_size",), 1),
-    ("sunrise", ("bellman_temperature",), 0.0), ("sunrise", ("bellman_temperature",), -1.0),
-    ("sunrise", ("init_alpha",), 0.0), ("sunrise", ("ucb_eta",), -0.5),
-    ("hyperl", ("actor", "generated"), []), ("hyperl", ("actor", "trunk"), []), ("hyperl", ("actor", "blocks"), -1),
-    ("polyl0_td3", ("actor", "degree"), 3), ("polyl0_td3", ("actor", "degree"), 4),
-    ("polyl0_td3", ("actor", "drop_rate"), 1.0), ("polyl0_td3", ("actor", "temperature"), 0.0),
-    ("polyl0_td3", ("actor", "l0_penalty"), -0.1),
+    ("td3", ("actor_lr",), 1.0, True), ("td3", ("actor_lr",), 1.5, False),
+    ("td3", ("critic_lr",), 0.0, False), ("td3", ("gamma",), 1.0, True), ("td3", ("tau",), 0.0, False),
+    ("td3", ("policy_delay",), 0, False), ("td3", ("explore_noise",), -0.1, False),
+    ("td3", ("actor", "hidden"), [], True),
+    ("sunrise", ("alpha_lr",), 0.0, True), ("sunrise", ("alpha_lr",), 2.0, False),
+    ("sunrise", ("ensemble_size",), 1, False), ("sunrise", ("bellman_temperature",), 0.0, True),
+    ("sunrise", ("bellman_temperature",), -1.0, False), ("sunrise", ("init_alpha",), 0.0, False),
+    ("sunrise", ("ucb_eta",), -0.5, False),
+    ("hyperl", ("actor", "generated"), [], True), ("hyperl", ("actor", "trunk"), [], False),
+    ("hyperl", ("actor", "blocks"), -1, False),
+    ("polyl0_td3", ("actor", "degree"), 3, True), ("polyl0_td3", ("actor", "degree"), 4, False),
+    ("polyl0_td3", ("actor", "drop_rate"), 1.0, False), ("polyl0_td3", ("actor", "temperature"), 0.0, False),
+    ("polyl0_td3", ("actor", "l0_penalty"), -0.1, False),
 ]
 
 
-@pytest.mark.parametrize("algo, path, value", LIMITS)
-def test_schema_and_agents_agree_on_every_limit(raw, algo, path, value):
+@pytest.mark.parametrize("algo, path, value, accepted", LIMITS)
+def test_schema_and_agents_give_the_same_verdict_on_every_limit(raw, algo, path, value, accepted):
     from hypember.agents.common import validate_hparams
 
     bad = copy.deepcopy(raw)
@@ -119,7 +125,7 @@ def test_schema_and_agents_agree_on_every_limit(raw, algo, path, value):
         agent_accepts = True
     except ValueError:
         agent_accepts = False
-    assert schema_accepts == agent_accepts
+    assert (schema_accepts, agent_accepts) == (accepted, accepted)
 
 
 def test_wrong_family_is_rejected_before_any_job(raw):

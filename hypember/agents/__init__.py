@@ -9,7 +9,7 @@ default None: leave torch's thread count alone). A missing, unknown or ill-typed
 ValueError naming it.
 
 An agent has act(obs, mode="explore"|"mean"|"ua", lam=None) -> float32 actions in the action Box
-(lam, a number >= 0, only and always for "ua"),
+(lam, a number >= 0, is required by "ua" and ignored by the other modes),
 update(batch) -> dict of floats, q_values(obs, actions) -> (members, batch),
 state_dict() / load_state_dict(sd).
 """

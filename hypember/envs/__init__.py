@@ -25,13 +25,17 @@ def _real(v) -> bool:
 
 
 def check_kinds(init, args: dict) -> None:
-    """Every argument of `init` given in `args` is of its default's kind (a number, a string, a
-    sequence of that many numbers), so that a value like dt="0.1" is named, not a TypeError."""
+    """Every argument of `init` given in `args` is of its default's kind (an integer, a number, a
+    string, a sequence of that many numbers), so that a value like dt="0.1" is named, not a
+    TypeError, and a count like max_steps=801.0 is refused as the config's schema refuses it."""
     for name, param in inspect.signature(init).parameters.items():
         default, value = param.default, args.get(name)
         if name not in args or isinstance(default, bool):
             continue
-        if _real(default):
+        if isinstance(default, int):
+            check(isinstance(value, numbers.Integral) and not isinstance(value, bool), name, value,
+                  "an integer")
+        elif _real(default):
             check(_real(value), name, value, "a number")
         elif isinstance(default, str):
             check(isinstance(value, str), name, value, "a string")
@@ -56,7 +60,7 @@ def make_vec(name: str, n: int, **kwargs):
     return vec_class(name)(n, **kwargs)
 
 
-def parameters(name: str) -> list[str]:
+def constructor_args(name: str) -> list[str]:
     """The constructor arguments of environment ``name`` that config.yaml sets (all but num_envs)."""
     names = inspect.signature(vec_class(name).__init__).parameters
     return [p for p in names if p not in ("self", "num_envs")]

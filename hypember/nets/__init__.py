@@ -42,6 +42,7 @@ SPEC_KEYS = {
         "generated": (lambda v: _widths(v, True), "a list of positive ints"),
     },
     "poly": {
+        # the schema's limit: the features grow as C(n + degree, degree) (9 inputs: 220 at 3)
         "degree": (lambda v: _is_int(v) and 1 <= v <= 3, "an int in [1, 3]"),
         "drop_rate": (lambda v: _is_num(v) and 0 < v < 1, "a number in (0, 1)"),
         "temperature": (lambda v: _is_num(v) and v > 0, "a number > 0"),

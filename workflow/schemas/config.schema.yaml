@@ -172,7 +172,10 @@ properties:
     required: [ks, gyre]
     properties:
       ks: {$ref: "#/$defs/case"}
-      gyre: {$ref: "#/$defs/case"}
+      gyre:  # the gyre's case and its Q map over the domain need all of these
+        allOf:
+          - {$ref: "#/$defs/case"}
+          - {properties: {reset: {required: [seed, mu, start, target]}}, required: [q_grid]}
   report:
     type: object
     additionalProperties: false
