@@ -207,15 +207,14 @@ def test_corrupted_model_stops_its_sweep_naming_the_file_and_the_train_job(train
 
 
 @pytest.mark.slow
-def test_a_failing_job_is_retried_once_or_as_often_as_retries_says(trained, tmp_path):
-    """At least one retry by default; --retries N (a training job chaining time-limited cluster
-    allocations) is not capped by the rules."""
+def test_retries_on_the_command_line_are_not_capped_by_the_rules(trained, tmp_path):
+    """--retries N (a training job chaining time-limited cluster allocations) is not capped by
+    the rules' own retry (one by default: the Slurm fault test counts its two submissions)."""
     project = shutil.copytree(trained, tmp_path / "project", symlinks=True)
     corrupt(project / MODEL)
-    for extra, tries in (((), 2), (("--retries", "3"), 4)):
-        done = run_snakemake(project, SWEEPS[0], *SMOKE, *extra, cores=1, check=False)
-        out = done.stdout + done.stderr
-        assert done.returncode != 0 and out.count("Trying to restart job") == tries - 1, out[-3000:]
+    done = run_snakemake(project, SWEEPS[0], *SMOKE, "--retries", "2", cores=1, check=False)
+    out = done.stdout + done.stderr
+    assert done.returncode != 0 and out.count("Trying to restart job") == 2, out[-3000:]
 
 
 @pytest.mark.slow
