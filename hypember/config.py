@@ -9,6 +9,7 @@ change reruns exactly the jobs that read it.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -50,14 +51,20 @@ def deep_merge(base: dict, overlay: dict, where: str = "") -> dict:
     return merged
 
 
-def _schema_errors(config: dict, schema_path: Path) -> list[str]:
+@functools.lru_cache(maxsize=4)
+def _validator(schema_path: Path):
+    """The schema's validator, built once per run (the base and every scale are checked)."""
     import jsonschema
 
     schema = yaml.safe_load(schema_path.read_text())
     # JSON Schema counts 256.0 as an integer; the code that uses a count does not
     strict = jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
         "integer", lambda _, v: isinstance(v, int) and not isinstance(v, bool))
-    validator = jsonschema.validators.extend(jsonschema.Draft202012Validator, type_checker=strict)(schema)
+    return jsonschema.validators.extend(jsonschema.Draft202012Validator, type_checker=strict)(schema)
+
+
+def _schema_errors(config: dict, schema_path: Path) -> list[str]:
+    validator = _validator(Path(schema_path).resolve())
     messages = []
     for error in sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path)):
         # oneOf/if-then errors are vague at the top; the deepest sub-error names the real key
@@ -163,18 +170,17 @@ def check(config: dict) -> None:
             raise ConfigError(f"config key 'envs.{name}.kwargs': missing {missing}")
         for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", eval_env_kwargs(config, name))):
             try:
-                gym.make(env["id"], **kwargs).close()
+                built = gym.make(env["id"], **kwargs)
             except (TypeError, ValueError) as err:
                 raise ConfigError(f"config key 'envs.{name}.{key}': {err}") from err
-    for name, case in config["cases"].items():  # the fixed case's reset options, as its job uses them
-        options = {k: v for k, v in case["reset"].items() if k != "seed"}
-        env = gym.make(config["envs"][name]["id"], **eval_env_kwargs(config, name))
-        try:
-            env.reset(seed=case["reset"]["seed"], options=options)
-        except (TypeError, ValueError) as err:
-            raise ConfigError(f"config key 'cases.{name}.reset': {err}") from err
-        finally:
-            env.close()
+            try:  # the fixed case's reset options, tried as its job uses them
+                if key == "eval_kwargs" and name in config["cases"]:
+                    reset = dict(config["cases"][name]["reset"])
+                    built.reset(seed=reset.pop("seed"), options=reset)
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"config key 'cases.{name}.reset': {err}") from err
+            finally:
+                built.close()
 
 
 def selections(config: dict, algo: str) -> list[str]:
