@@ -99,6 +99,9 @@ def _consistency_errors(config: dict):
         yield (f"config key 'robustness.headline_lambda': {rob['headline_lambda']} is not one of "
                f"robustness.lambdas {rob['lambdas']} (the sweeps evaluate only those)")
     for env, episodes in training["episodes"].items():
+        if training["eval_every"][env] > episodes:
+            yield (f"config key 'training.eval_every.{env}': {training['eval_every'][env]} is more than "
+                   f"training.episodes.{env} = {episodes} (evaluate at least once before the end)")
         if training["warmup_episodes"] >= episodes:
             yield (f"config key 'training.warmup_episodes': {training['warmup_episodes']} warm-up "
                    f"episodes leave none of training.episodes.{env} = {episodes} to learn in")
@@ -156,14 +159,23 @@ def check(config: dict) -> None:
     import gymnasium as gym
 
     import hypember  # noqa: F401  (registers the ids)
+    from hypember import controllers
     from hypember.agents.common import validate_hparams
-    from hypember.envs import constructor_args
+    from hypember.envs import constructor_args, make_vec
 
     for algo in config["algorithms"]:
         try:
             validate_hparams(algo, agent_hparams(config, algo, seed=0))
         except ValueError as err:
             raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
+    for ref in references(config):
+        for name in config["envs"]:
+            settings = reference(config, ref, name)["settings"]
+            try:
+                space = make_vec(name, 1, **eval_env_kwargs(config, name)).single_action_space
+                controllers.make(ref, name, space, **settings)
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"config key 'references.{ref}': {err}") from err
     for name, env in config["envs"].items():
         missing = [p for p in constructor_args(name) if p not in env["kwargs"]]
         if missing:  # the constructor's defaults are for the Python API, never a silent fallback
@@ -183,11 +195,31 @@ def check(config: dict) -> None:
                 built.close()
 
 
+def is_ensemble(config: dict, algo: str) -> bool:
+    """An ensemble agent (UA selections, Q std); a reference controller is none."""
+    return config["algorithms"].get(algo, {}).get("family") == "sunrise"
+
+
 def selections(config: dict, algo: str) -> list[str]:
     """Evaluation action selections: the deterministic actor, plus UA for the ensembles."""
-    if config["algorithms"][algo]["family"] != "sunrise":
+    if not is_ensemble(config, algo):
         return [SELECTION_MEAN]
     return [SELECTION_MEAN] + [ua_name(lam) for lam in config["robustness"]["lambdas"]]
+
+
+def training_selections(config: dict, algo: str) -> list[str]:
+    """Selections evaluated during training: mean, and an ensemble's headline selection."""
+    return list(dict.fromkeys([SELECTION_MEAN, headline_selection(config, algo)]))
+
+
+def references(config: dict) -> list[str]:
+    """The reference controllers this config evaluates beside the agents."""
+    return list(config["references"])
+
+
+def reference(config: dict, name: str, env: str) -> dict:
+    """What `hypember.controllers.make` needs for reference `name` on `env`."""
+    return {"name": name, "settings": dict(config["references"][name].get(env, {}))}
 
 
 def ua_name(lam: float) -> str:
@@ -209,36 +241,56 @@ def agent_hparams(config: dict, algo: str, seed: int) -> dict:
 
 def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
     """The slice of the config one training run depends on."""
-    per_env = ("episodes", "updates_per_episode")
+    per_env = ("episodes", "updates_per_episode", "eval_every")
     training = {k: v for k, v in config["training"].items() if k not in ("seeds", *per_env)}
     return {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
             "env_id": config["envs"][env]["id"], "env_kwargs": config["envs"][env]["kwargs"],
             **{k: config["training"][k][env] for k in per_env}, **training,
+            "eval_env_kwargs": eval_env_kwargs(config, env),
+            "eval_selections": training_selections(config, algo),
             "agent": agent_hparams(config, algo, seed)}
+
+
+def reference_eval_job(config: dict, env: str, name: str) -> dict:
+    """The slice of the config that a reference's evaluation on the training evaluation episodes
+    depends on (the horizontal lines of the training figure)."""
+    training = config["training"]
+    return {"scale": config["scale"], "env": env, "algo": name, "seeds": training["seeds"],
+            "eval_episodes": training["eval_episodes"], "eval_seed": training["eval_seed"],
+            "eval_env_kwargs": eval_env_kwargs(config, env), "eval_selections": [SELECTION_MEAN],
+            "reference": reference(config, name, env)}
 
 
 def eval_env_kwargs(config: dict, env: str) -> dict:
     return {**config["envs"][env]["kwargs"], **config["envs"][env]["eval_kwargs"]}
 
 
-def sweep_job(config: dict, env: str, algo: str, seed: int, scenario: str) -> dict:
-    """The slice of the config one robustness sweep depends on (the model file carries the rest)."""
+def sweep_job(config: dict, env: str, algo: str, seed, scenario: str) -> dict:
+    """The slice of the config one robustness sweep depends on (the model file carries the rest).
+
+    For a reference controller `seed` is the list of training seeds: it does not train, so one
+    evaluation stands for every seed (broadcast over the cube's seed dimension)."""
     rob = config["robustness"]
-    return {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
-            "scenario": scenario, "levels": rob["levels"], "episodes": rob["episodes"],
-            "eval_seed": rob["seed"], "selections": selections(config, algo),
-            "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+    job = {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
+           "scenario": scenario, "levels": rob["levels"], "episodes": rob["episodes"],
+           "eval_seed": rob["seed"], "selections": selections(config, algo),
+           "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+    if algo in config["references"]:
+        job["reference"] = reference(config, algo, env)
+    return job
 
 
 def case_job(config: dict, env: str, algo: str) -> dict:
     """The slice of the config one fixed-case job depends on (first training seed's agent)."""
     case = config["cases"][env]
-    family = config["algorithms"][algo]["family"]
-    return {"scale": config["scale"], "env": env, "algo": algo,
-            "seed": config["training"]["seeds"][0], **case,
-            "selection": headline_selection(config, algo),
-            "ensemble": family == "sunrise",
-            "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+    job = {"scale": config["scale"], "env": env, "algo": algo,
+           "seed": config["training"]["seeds"][0], **case,
+           "selection": headline_selection(config, algo),
+           "ensemble": is_ensemble(config, algo),
+           "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+    if algo in config["references"]:
+        job["reference"] = reference(config, algo, env)
+    return job
 
 
 def digest(obj) -> str:

@@ -28,7 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # Labels of a per-run file that become cube dimensions, and the canonical dimension order.
 IDENTITY = ("env", "algo", "seed", "scenario")
 PROVENANCE = ("source", "hypember_version", "git_commit", "torch_version", "numpy_version", "config",
-              "config_hash", "scale", "device", "wall_time_s")
+              "config_hash", "scale", "device", "precision", "cpu_model", "cpu_capability",
+              "torch_threads", "wall_time_s")
 ORDER = ("env", "algo", "seed", "scenario", "level", "selection", "episode", "step", "x")
 
 # long_name and units (CF: "1" for dimensionless quantities and counts) of known variables.
@@ -65,6 +66,20 @@ KNOWN = {
 
 
 @functools.cache
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo), or the platform's processor string elsewhere."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or "unknown"
+
+
+@functools.cache
 def git_commit() -> str:
     """Commit of the project checkout, with "-dirty" for uncommitted changes; "unknown" without git."""
     if not (ROOT / ".git").exists():
@@ -97,12 +112,19 @@ def provenance(config=None, *, scale=None, device=None, wall_time_s=None) -> dic
         "git_commit": git_commit(),
         "torch_version": str(torch.__version__),
         "numpy_version": np.__version__,
+        # bit-identity holds per CPU kind: another CPU rounds differently from the first update on
+        "cpu_model": cpu_model(),
+        "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
+        "torch_threads": torch.get_num_threads(),
     }
     if config is not None:
         attrs["config"] = json.dumps(config, sort_keys=True, default=str)
         attrs["config_hash"] = config_hash(config)
         scale = scale if scale is not None else config.get("scale")
-        device = device if device is not None else config.get("runtime", {}).get("device")
+        runtime = config.get("runtime", config.get("agent", {}))  # a train job's runtime is in its agent
+        device = device if device is not None else runtime.get("device")
+        if runtime.get("precision") is not None:
+            attrs["precision"] = str(runtime["precision"])
     if device == "auto":  # record what "auto" meant on this machine
         device = f"auto ({'cuda' if torch.cuda.is_available() else 'cpu'})"
     for key, value in (("scale", scale), ("device", device), ("wall_time_s", wall_time_s)):

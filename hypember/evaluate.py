@@ -7,7 +7,8 @@ the same episodes. The KS blocks start from the drawn post-burn-in field with `b
 solver carries no history across calls, so the field is the whole state), which also does the
 burn-in only once. Each level is one perturbed vector env of selections x episodes environments;
 the perturbation streams are seeded by `seed` too, so their standard-normal draws are the same at
-every level (the noise only scales with the level).
+every level (the noise only scales with the level) and for every selection within a level (each
+selection's block replays the same draws: "UA vs mean" and the lambdas are paired comparisons).
 """
 
 from __future__ import annotations
@@ -43,14 +44,18 @@ def _act(agent, obs, selection):
     return agent.act(obs, **parse_selection(selection))
 
 
-def sweep(agent, env_name, env_kwargs, *, scenario, levels, selections, episodes, seed) -> xr.Dataset:
+def sweep(agent, env_name, env_kwargs, *, scenario, levels, selections, episodes, seed,
+          pinned=None) -> xr.Dataset:
     """Returns of `agent` under `scenario` at every level and selection, over dims
-    (level, selection, episode): return, length, and for the gyre success and final_distance."""
+    (level, selection, episode): return, length, and for the gyre success and final_distance.
+
+    `pinned`: the (options, kwargs) of `episode_options` for these episodes and seed, when the
+    caller has them already (evaluation during training reuses one draw)."""
     L, S, E = shape = len(levels), len(selections), episodes
-    options, kwargs = episode_options(env_name, env_kwargs, episodes=E, seed=seed)
+    options, kwargs = pinned or episode_options(env_name, env_kwargs, episodes=E, seed=seed)
     tiled = {k: np.tile(v, (S,) + (1,) * (v.ndim - 1)) for k, v in options.items()}
-    venvs = [perturb(make_vec(env_name, S * E, **kwargs), *scenario_levels(scenario, p), seed=seed)
-             for p in levels]
+    venvs = [perturb(make_vec(env_name, S * E, **kwargs), *scenario_levels(scenario, p), seed=seed,
+                     repeat=S) for p in levels]
     obs = np.stack([v.reset(seed=seed, options=tiled)[0] for v in venvs]).reshape(L, S, E, -1)
     act_dim = venvs[0].single_action_space.shape[0]
     live = np.ones(shape, dtype=bool)
@@ -79,6 +84,28 @@ def sweep(agent, env_name, env_kwargs, *, scenario, levels, selections, episodes
     return xr.Dataset(data, coords={"level": np.asarray(levels, dtype=float),
                                     "selection": np.asarray(selections, dtype=str),
                                     "episode": np.arange(E), "scenario": scenario, "env": env_name})
+
+
+class Evaluator:
+    """Evaluation during training: the deterministic policy's mean return (and gyre success) per
+    selection on `episodes` pinned full-length episodes drawn once from `seed`, unperturbed.
+
+    It draws nothing from the training streams (its episodes and env are its own, and the
+    deterministic selections use no random numbers), so a run trains exactly as one without it."""
+
+    def __init__(self, env_name, env_kwargs, *, episodes, seed, selections):
+        self.env_name, self.env_kwargs, self.episodes, self.seed = env_name, env_kwargs, episodes, seed
+        self.selections = list(selections)
+        self.pinned = episode_options(env_name, env_kwargs, episodes=episodes, seed=seed)
+
+    def __call__(self, agent) -> dict:
+        ds = sweep(agent, self.env_name, self.env_kwargs, scenario="measurement", levels=[0.0],
+                   selections=self.selections, episodes=self.episodes, seed=self.seed,
+                   pinned=self.pinned).isel(level=0).mean("episode")
+        out = {"eval_return": ds["return"].values}
+        if "success" in ds:
+            out["eval_success"] = ds["success"].values
+        return out
 
 
 def rollout(agent, env_name, env_kwargs, *, reset_seed, options, measurement, misspecification,

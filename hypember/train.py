@@ -26,7 +26,7 @@ from hypember.replay import ReplayBuffer
 
 EPISODE_KEYS = ("return", "length", "terminated", "wall_time")
 LOSSES = ("critic_loss", "actor_loss")  # always logged (NaN in warm-up), whatever else update returns
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2  # 2: evaluation points and update counts
 
 
 RESTART = "delete it to start the run over (in the pipeline: rerun rule train for this run)"
@@ -100,10 +100,12 @@ def _load(path, header):
     return state
 
 
-def _log_line(row, rows, episodes, elapsed):
+def _log_line(row, rows, evals, episodes, elapsed):
     mean10 = np.mean([r["return"] for r in rows[-10:]])
+    evaluation = f"  eval {evals[-1]['eval_return'][0]:.2f} (after {evals[-1]['episode']})" if evals else ""
     return (f"episode {row['episode'] + 1}/{episodes}  return {row['return']:.2f}  mean10 {mean10:.2f}  "
-            f"critic {row['critic_loss']:.4g}  actor {row['actor_loss']:.4g}  elapsed {elapsed:.0f}s")
+            f"critic {row['critic_loss']:.4g}  actor {row['actor_loss']:.4g}{evaluation}  "
+            f"elapsed {elapsed:.0f}s")
 
 
 def _to_dataset(rows):
@@ -115,24 +117,33 @@ def _to_dataset(rows):
 
 
 def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_size, seed, replay_size,
-        checkpoint=None, checkpoint_every=10, log_every=10, progress=None) -> xr.Dataset:
+        checkpoint=None, checkpoint_every=10, log_every=10, progress=None, evaluator=None,
+        eval_every=None) -> xr.Dataset:
     """Train `agent` on `env` and return the per-episode log as a Dataset over `episode`.
 
+    Warm-up episodes act uniformly at random; updates run after every episode once the replay
+    holds a batch, warm-up included (as the authors' code does).
     Variables: return, length, terminated (1 when the episode ended by termination, e.g. the
-    gyre's target reached), wall_time, and the mean over the episode's updates of every loss that
-    `agent.update` reports (critic_loss and actor_loss always; NaN in warm-up). With `checkpoint`
-    a path, the run resumes from it when it exists and rewrites it every `checkpoint_every`
-    episodes and at the end.
+    gyre's target reached), updates (done so far), wall_time, and the mean over the episode's
+    updates of every loss that `agent.update` reports (critic_loss and actor_loss always; NaN
+    before the first update). With `evaluator` (an `evaluate.Evaluator`), every `eval_every`
+    episodes and after the last one the policy is evaluated: eval_return (and eval_success) over
+    (eval_point, selection) with eval_episode and eval_updates over eval_point, and eval_wall_time.
+    With `checkpoint` a path, the run resumes from it when it exists and rewrites it every
+    `checkpoint_every` episodes and at the end.
     """
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
     low, high = env.action_space.low, env.action_space.high
+    evaluation = None if evaluator is None else {
+        "every": eval_every, "episodes": evaluator.episodes, "seed": evaluator.seed,
+        "selections": evaluator.selections, "env_kwargs": dict(evaluator.env_kwargs)}
     header = _header(env, agent, warmup_episodes=warmup_episodes, updates_per_episode=updates_per_episode,
-                     batch_size=batch_size, seed=seed, replay_size=replay_size)
+                     batch_size=batch_size, seed=seed, replay_size=replay_size, evaluation=evaluation)
     action_seed, replay_seed = np.random.SeedSequence(seed).spawn(2)  # independent streams
     rng = np.random.default_rng(action_seed)
     torch.manual_seed(seed)
     replay = ReplayBuffer(replay_size, obs_dim, act_dim, seed=int(replay_seed.generate_state(1)[0]))
-    rows, start = [], 0
+    rows, evals, start = [], [], 0
     if checkpoint is not None and Path(checkpoint).exists():
         state = _load(checkpoint, header)
         if state["episode"] > episodes:
@@ -149,6 +160,8 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
         env_rng.bit_generator.state = state["env_rng"]
         env.unwrapped.np_random = env_rng
         rows, start = state["rows"], state["episode"]
+        # a shorter run's final evaluation is off the schedule of this longer one: redone at its end
+        evals = [e for e in state["evals"] if e["episode"] % eval_every == 0]
 
     bar = progress if progress is not None else sys.stderr.isatty()
     began = time.perf_counter()
@@ -166,21 +179,46 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
             obs, ret, length, done = next_obs, ret + float(reward), length + 1, terminated or truncated
 
         losses = {k: [] for k in LOSSES}
-        if episode >= warmup_episodes:
+        done_updates = rows[-1]["updates"] if rows else 0
+        if len(replay) >= min(batch_size, replay.capacity):
             for _ in range(updates_per_episode):
                 for k, v in agent.update(replay.sample(batch_size)).items():
-                    losses.setdefault(k, []).append(float(v))
+                    losses.setdefault(k, []).append(v)
+            done_updates += updates_per_episode
         row = {"episode": episode, "return": ret, "length": length, "terminated": float(terminated),
-               "wall_time": time.perf_counter() - t0,
-               **{k: float(np.nanmean(v)) if np.isfinite(v).any() else np.nan for k, v in losses.items()}}
+               "updates": done_updates, "wall_time": time.perf_counter() - t0,
+               **{k: _episode_mean(v) for k, v in losses.items()}}
         rows.append(row)
-
         last = episode + 1 == episodes
+        if evaluator is not None and ((episode + 1) % eval_every == 0 or last):
+            t0 = time.perf_counter()
+            evals.append({"episode": episode + 1, "updates": done_updates, **evaluator(agent),
+                          "wall_time": time.perf_counter() - t0})
         if checkpoint is not None and ((episode + 1) % checkpoint_every == 0 or last):
-            _save(checkpoint, {"header": header, "episode": episode + 1, "rows": rows,
+            _save(checkpoint, {"header": header, "episode": episode + 1, "rows": rows, "evals": evals,
                                "agent": agent.state_dict(), "replay": replay.state_dict(),
                                "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
                                "env_rng": env.unwrapped.np_random.bit_generator.state})
         if not bar and ((episode + 1) % log_every == 0 or last):
-            print(_log_line(row, rows, episodes, time.perf_counter() - began), flush=True)
-    return _to_dataset(rows)
+            print(_log_line(row, rows, evals, episodes, time.perf_counter() - began), flush=True)
+    log = _to_dataset(rows)
+    return log.merge(_evals_dataset(evals, evaluator.selections)) if evaluator is not None else log
+
+
+def _episode_mean(values) -> float:
+    """Mean of an episode's update losses (0-dim tensors or floats), fetched in one host sync."""
+    if not values:
+        return np.nan
+    return float(torch.stack([torch.as_tensor(v, dtype=torch.float32) for v in values]).float().mean())
+
+
+def _evals_dataset(evals, selections) -> xr.Dataset:
+    """The evaluation points as a Dataset: eval_return (eval_point, selection), eval_success for the
+    gyre, and eval_episode / eval_updates / eval_wall_time over eval_point."""
+    dims = ("eval_point", "selection")
+    data = {k: (dims, np.array([e[k] for e in evals], dtype=float)) for k in ("eval_return", "eval_success")
+            if evals and k in evals[0]}
+    data |= {f"eval_{k}": ("eval_point", np.array([e[k] for e in evals], dtype=float))
+             for k in ("episode", "updates", "wall_time")}
+    return xr.Dataset(data, coords={"eval_point": np.arange(len(evals)),
+                                    "selection": np.asarray(selections, dtype=str)})

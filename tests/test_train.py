@@ -52,8 +52,8 @@ def assert_same(a, b):
 
 
 def same_log(a, b):
-    assert_same({k: a[k].values for k in a.data_vars if k != "wall_time"},
-                {k: b[k].values for k in b.data_vars if k != "wall_time"})
+    assert_same({k: a[k].values for k in a.variables if not k.endswith("wall_time")},
+                {k: b[k].values for k in b.variables if not k.endswith("wall_time")})
 
 
 def test_log_schema(capsys):
@@ -62,11 +62,18 @@ def test_log_schema(capsys):
     assert log.sizes == {"episode": 5} and list(log.episode.values) == [0, 1, 2, 3, 4]
     for name in ("return", "length", "wall_time", "critic_loss", "actor_loss", "terminated"):
         assert name in log
-    assert np.isnan(log.critic_loss[:2]).all() and np.isfinite(log.critic_loss[2:]).all()
-    assert np.isfinite(log.actor_loss[2:]).all() and (log.length == 25).all()
+    # updates from the first episode on, once the replay holds a batch: warm-up included
+    assert np.isfinite(log.critic_loss).all() and np.isfinite(log.actor_loss).all()
+    assert list(log.updates.values) == [8, 16, 24, 32, 40] and (log.length == 25).all()
     assert "over the episode's updates" in log.critic_loss.attrs["long_name"]
     lines = capsys.readouterr().out.strip().splitlines()
     assert [line.split()[1] for line in lines] == ["2/5", "4/5", "5/5"] and "mean10" in lines[0]
+
+
+def test_no_update_before_the_replay_holds_a_batch():
+    log = train.run(*build(), **{**RUN, "batch_size": 40}, progress=False)  # 25 steps per episode
+    assert np.isnan(log.critic_loss[0]) and np.isfinite(log.critic_loss[1:]).all()
+    assert list(log.updates.values) == [0, 8, 16, 24, 32]
 
 
 def test_same_seed_same_run_and_warmup_is_seeded():

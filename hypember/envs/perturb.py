@@ -11,9 +11,10 @@ At level p (a fraction, 0..1; the sweeps use 0..0.4):
 
 Each effect draws from its own stream, spawned from ``seed`` by numpy's SeedSequence and independent
 of the env's RNG, so the underlying episodes are the same at every level, and the standard-normal
-draws are the same too (the noise only scales with p): common random numbers across levels. The
-streams are seeded once, when the wrapper is made; ``reset(seed=...)`` reseeds only the env. A level
-of 0 draws nothing.
+draws are the same too (the noise only scales with p): common random numbers across levels. With
+``repeat=S`` a batch of S blocks of the same episodes gets the same draws in every block (the sweeps'
+selections: paired comparisons). The streams are seeded once, when the wrapper is made;
+``reset(seed=...)`` reseeds only the env. A level of 0 draws nothing.
 """
 
 from __future__ import annotations
@@ -50,9 +51,11 @@ def _check_level(name: str, p: float) -> None:
         raise ValueError(f"{name}={p!r} is invalid: must be a fraction in [0, 1]")
 
 
-def perturb(env, measurement: float = 0.0, misspecification: float = 0.0, seed=None) -> "Perturbed":
-    """Wrap a KS or gyre env (single gymnasium env or batched) with the two effects at these levels."""
-    return Perturbed(env, measurement, misspecification, seed)
+def perturb(env, measurement: float = 0.0, misspecification: float = 0.0, seed=None,
+            repeat: int = 1) -> "Perturbed":
+    """Wrap a KS or gyre env (single gymnasium env or batched) with the two effects at these levels;
+    a batch of `repeat` blocks of the same episodes gets the same noise in every block."""
+    return Perturbed(env, measurement, misspecification, seed, repeat)
 
 
 class Perturbed:
@@ -62,7 +65,7 @@ class Perturbed:
     Other attributes are those of the wrapped env.
     """
 
-    def __init__(self, env, measurement=0.0, misspecification=0.0, seed=None):
+    def __init__(self, env, measurement=0.0, misspecification=0.0, seed=None, repeat=1):
         _check_level("measurement", measurement)
         _check_level("misspecification", misspecification)
         self.env, self.measurement, self.misspecification = env, float(measurement), float(misspecification)
@@ -73,6 +76,10 @@ class Perturbed:
         if not isinstance(self.core, (KSVecEnv, GyreVecEnv)):
             raise ValueError(f"env={env!r} is invalid: must be a hypember KS or double-gyre env")
         self.is_ks = isinstance(self.core, KSVecEnv)
+        if not (isinstance(repeat, int) and repeat >= 1 and self.core.num_envs % repeat == 0):
+            raise ValueError(f"repeat={repeat!r} is invalid: must be an integer >= 1 dividing the "
+                             f"batch of {self.core.num_envs} episodes")
+        self.repeat = repeat
         meas_seq, mis_seq = np.random.SeedSequence(seed).spawn(2)
         self.meas_rng, self.mis_rng = np.random.default_rng(meas_seq), np.random.default_rng(mis_seq)
         self._observed_mu = None
@@ -85,7 +92,7 @@ class Perturbed:
         mu = self.core.mu
         self._observed_mu = mu.copy()
         if self.is_ks and self.misspecification > 0.0:
-            noise = self.mis_rng.standard_normal(mu.shape) * self.misspecification * np.abs(mu)
+            noise = self._normal(self.mis_rng, mu.shape) * self.misspecification * np.abs(mu)
             self._observed_mu = mu + noise
         return self._observe(obs), info
 
@@ -97,8 +104,13 @@ class Perturbed:
 
     def _perturbed_gyre_mu(self) -> np.ndarray:
         scale = self.misspecification * np.array([GYRE_BETA_SCALE, GYRE_OMEGA_SCALE])
-        noisy = self.core.mu + self.mis_rng.standard_normal(self.core.mu.shape) * scale
+        noisy = self.core.mu + self._normal(self.mis_rng, self.core.mu.shape) * scale
         return np.maximum(noisy, GYRE_PARAM_FLOOR)
+
+    def _normal(self, rng, shape) -> np.ndarray:
+        """Standard-normal draws of `shape` (batch first), the same in each of the `repeat` blocks."""
+        block = rng.standard_normal((shape[0] // self.repeat, *shape[1:]))
+        return np.tile(block, (self.repeat,) + (1,) * (len(shape) - 1))
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
         """Perturbed copy of a (single or batched) observation."""
@@ -108,10 +120,10 @@ class Perturbed:
             if self.measurement > 0.0:
                 sensors = out[:, :-1]
                 spread = sensors.max(axis=1, keepdims=True) - sensors.min(axis=1, keepdims=True)
-                sensors += self.meas_rng.standard_normal(sensors.shape) * self.measurement * spread
+                sensors += self._normal(self.meas_rng, sensors.shape) * self.measurement * spread
         elif self.measurement > 0.0:
             scale = self.measurement * gyre_obs_scale(self.core.A)
-            out[:, :3] += self.meas_rng.standard_normal((out.shape[0], 3)) * scale
+            out[:, :3] += self._normal(self.meas_rng, (out.shape[0], 3)) * scale
         out = out.astype(obs.dtype)
         return out[0] if self.single else out
 

@@ -32,9 +32,34 @@ rule cases:
         PAPERMILL
 
 
+def reference_case_parameters(wildcards):
+    job = hc.case_job(CFG, wildcards.env, wildcards.ref)
+    return parameters(job=job, model=None, output=REFERENCE_CASE.format(**wildcards))
+
+
+REFERENCE_CASE = f"{R}/cases/{{env}}/{{ref}}.nc"
+
+
+rule case_reference:
+    # a reference controller on the fixed case: the reference rows of Tables 2 and 4
+    input:
+        notebook=ancient("notebooks/cases.ipynb"),
+    output:
+        REFERENCE_CASE,
+    log:
+        notebook=f"{R}/logs/cases/{{env}}/{{ref}}.ipynb",
+        text=f"{R}/logs/cases/{{env}}/{{ref}}.log",
+    params:
+        papermill=reference_case_parameters,
+        code=code_hash("notebooks/cases.ipynb"),
+    threads: 1
+    shell:
+        PAPERMILL
+
+
 rule merge_cases:
     input:
-        lambda w: expand(f"{R}/cases/{w.env}/{{algo}}.nc", algo=CFG["cases"][w.env]["algos"]),
+        lambda w: expand(f"{R}/cases/{w.env}/{{algo}}.nc", algo=CFG["cases"][w.env]["algos"] + REFS),
     output:
         f"{R}/cubes/cases_{{env}}.nc"  # CUBES["cases_<env>"],
     run:

@@ -3,6 +3,7 @@ import yaml
 
 ENVS = list(CFG["envs"])
 ALGOS = list(CFG["algorithms"])
+REFS = hc.references(CFG)  # reference controllers: evaluated like the agents, never trained
 SEEDS = CFG["training"]["seeds"]
 SCENARIOS = CFG["robustness"]["scenarios"]
 # A failed job is retried at least once (parallel kernel start-ups can race), or as often as
@@ -21,6 +22,7 @@ CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f
 wildcard_constraints:
     env="|".join(ENVS),
     algo="|".join(ALGOS),
+    ref="|".join(REFS) or "no-references",
     seed=r"\d+",
     scenario="|".join(SCENARIOS),
 

@@ -30,10 +30,38 @@ rule sweep:
         PAPERMILL
 
 
+REFERENCE_SWEEP = f"{R}/sweep/{{env}}/{{ref}}/{{scenario}}.nc"
+
+
+def reference_sweep_parameters(wildcards):
+    job = hc.sweep_job(CFG, wildcards.env, wildcards.ref, SEEDS, wildcards.scenario)
+    return parameters(job=job, model=None, output=REFERENCE_SWEEP.format(**wildcards))
+
+
+rule sweep_reference:
+    # a reference controller: no model; one evaluation stands for every training seed
+    input:
+        notebook=ancient("notebooks/sweep.ipynb"),
+    output:
+        REFERENCE_SWEEP,
+    log:
+        notebook=f"{R}/logs/sweep/{{env}}/{{ref}}/{{scenario}}.ipynb",
+        text=f"{R}/logs/sweep/{{env}}/{{ref}}/{{scenario}}.log",
+    benchmark:
+        f"{R}/benchmarks/sweep/{{env}}/{{ref}}/{{scenario}}.tsv"
+    params:
+        papermill=reference_sweep_parameters,
+        code=code_hash("notebooks/sweep.ipynb"),
+    threads: 1
+    shell:
+        PAPERMILL
+
+
 rule merge_robustness:
     input:
         expand(f"{R}/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.nc",
                env=ENVS, algo=ALGOS, seed=SEEDS, scenario=SCENARIOS),
+        expand(REFERENCE_SWEEP, env=ENVS, ref=REFS, scenario=SCENARIOS),
     output:
         CUBES["robustness"],
     run:

@@ -33,12 +33,31 @@ rule train:
         PAPERMILL
 
 
+REFERENCE_EVAL = f"{R}/train/{{env}}/{{ref}}/eval.nc"
+
+
+rule eval_reference:
+    # a reference controller on the training evaluation episodes: the training figure's lines
+    output:
+        REFERENCE_EVAL,
+    params:
+        job=lambda w: hc.reference_eval_job(CFG, w.env, w.ref),
+    threads: 1
+    run:
+        from hypember import jobs
+
+        jobs.reference_eval(params.job, output[0])
+
+
 rule merge_training:
     input:
         expand(f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.nc", env=ENVS, algo=ALGOS, seed=SEEDS),
+        expand(REFERENCE_EVAL, env=ENVS, ref=REFS),
     output:
         CUBES["training"],
     run:
         from hypember import cube
 
-        cube.write(cube.merge(input), output[0], config=CFG, title="hypember training curves")
+        ds = cube.merge(input)
+        ds = ds.set_coords([c for c in ("eval_episode", "eval_updates") if c in ds])
+        cube.write(ds, output[0], config=CFG, title="hypember training curves")

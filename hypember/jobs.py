@@ -1,0 +1,102 @@
+"""The pipeline's jobs as functions: a job notebook is its parameters, one call and a plot.
+
+Each takes the job's slice of config.yaml (`hypember.config.train_job`, `sweep_job`, `case_job`,
+`reference_eval_job`) and its file paths, writes its result through `hypember.cube.write` and
+returns it. A job of a reference controller (its slice has a `reference` entry) needs no model.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import xarray as xr
+
+from hypember import agents, controllers, cube, evaluate, train
+from hypember.envs import make_vec
+
+
+def policy(job: dict, model=None):
+    """What acts in a sweep or case job: the reference controller the job names, else the trained
+    agent in `model` (rebuilt for this machine's runtime)."""
+    if "reference" in job:
+        space = make_vec(job["env"], 1, **job["env_kwargs"]).single_action_space
+        ref = job["reference"]
+        return controllers.make(ref["name"], job["env"], space, **ref["settings"])
+    return train.load_agent(model, job["env"], job["env_kwargs"], job["runtime"])
+
+
+def evaluator(job: dict) -> evaluate.Evaluator:
+    """The evaluation during training that `job` asks for (its own pinned episodes)."""
+    return evaluate.Evaluator(job["env"], job["eval_env_kwargs"], episodes=job["eval_episodes"],
+                              seed=job["eval_seed"], selections=job["eval_selections"])
+
+
+def train_run(job: dict, curve, model, checkpoint=None) -> xr.Dataset:
+    """Train one agent (resuming from `checkpoint`), write its curve and model; the curve."""
+    env = gym.make(job["env_id"], **job["env_kwargs"])
+    agent = agents.make(job["algo"], env.observation_space, env.action_space, **job["agent"])
+    started = time.time()
+    log = train.run(env, agent, episodes=job["episodes"], warmup_episodes=job["warmup_episodes"],
+                    updates_per_episode=job["updates_per_episode"], batch_size=job["batch_size"],
+                    replay_size=job["replay_size"], seed=job["seed"], checkpoint=checkpoint,
+                    checkpoint_every=job["checkpoint_every"], log_every=job["log_every"],
+                    evaluator=evaluator(job), eval_every=job["eval_every"])
+    wall_time = time.time() - started
+    log = log.expand_dims(env=[job["env"]], algo=[job["algo"]], seed=[job["seed"]])
+    cube.write(log, curve, config=job, title="hypember training curve", wall_time_s=wall_time)
+    train.save_agent(agent, model)
+    if checkpoint is not None:
+        Path(checkpoint).unlink(missing_ok=True)  # complete: a rerun starts afresh
+    return log
+
+
+def reference_eval(job: dict, output) -> xr.Dataset:
+    """A reference controller on the training evaluation episodes (one point, every seed)."""
+    ref = policy({**job, "env_kwargs": job["eval_env_kwargs"]})
+    point = evaluator(job)(ref)
+    ds = xr.Dataset({k: (("eval_point", "selection"), v[None]) for k, v in point.items()},
+                    coords={"eval_point": [0], "selection": job["eval_selections"]})
+    ds = ds.expand_dims(env=[job["env"]], algo=[job["algo"]], seed=job["seeds"])
+    cube.write(ds, output, config=job, title="hypember reference on the training evaluation episodes")
+    return ds
+
+
+def sweep(job: dict, model, output) -> xr.Dataset:
+    """One robustness sweep: every level and selection of one scenario, all episodes batched."""
+    started = time.time()
+    ds = evaluate.sweep(policy(job, model), job["env"], job["env_kwargs"], scenario=job["scenario"],
+                        levels=job["levels"], selections=job["selections"],
+                        episodes=job["episodes"], seed=job["eval_seed"])
+    wall_time = time.time() - started
+    seeds = job["seed"] if isinstance(job["seed"], list) else [job["seed"]]  # a reference: all seeds
+    ds = ds.expand_dims(env=[job["env"]], algo=[job["algo"]], seed=seeds, scenario=[job["scenario"]])
+    cube.write(ds, output, config=job, title="hypember robustness sweep", wall_time_s=wall_time)
+    return ds
+
+
+def case(job: dict, model, output) -> xr.Dataset:
+    """One agent on the fixed case of one env under every condition (and the gyre's Q map)."""
+    agent = policy(job, model)
+    reset = dict(job["reset"])
+    reset_seed = reset.pop("seed")
+    record = ("state", "obs", "action", "reward") + (("q",) if job["ensemble"] else ())
+
+    def run_case(measurement, misspecification):
+        return evaluate.rollout(agent, job["env"], job["env_kwargs"], reset_seed=reset_seed,
+                                options=reset, measurement=measurement,
+                                misspecification=misspecification, selection=job["selection"],
+                                noise_seed=job["noise_seed"], record=record)
+
+    names = list(job["conditions"])
+    ds = xr.concat([run_case(*job["conditions"][c]) for c in names], dim="condition", join="outer")
+    ds = ds.assign_coords(condition=names)
+    if job["ensemble"] and "q_grid" in job:  # Fig. 14: Q mean / std over the gyre's domain
+        qmap = xr.concat([evaluate.q_map(agent, job["env_kwargs"], mu=reset["mu"], target=reset["target"],
+                                         t=0.0, measurement=p, noise_seed=job["noise_seed"],
+                                         grid=job["q_grid"]) for p in job["q_levels"]],
+                         dim="q_level").assign_coords(q_level=job["q_levels"])
+        ds = ds.merge(qmap.rename({"x": "map_x", "y": "map_y", **{v: f"map_{v}" for v in qmap.data_vars}}))
+    ds = ds.expand_dims(algo=[job["algo"]])
+    cube.write(ds, output, config=job, title=f"hypember fixed case ({job['env']})")
+    return ds
