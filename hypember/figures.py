@@ -1,18 +1,39 @@
 """What the figure notebooks and the reproduction report share: display names, the paper's order,
-the training reward, the plot style and saving. Importing it needs neither torch nor an environment."""
+the reference controllers' style, the training reward, curves with intervals on an axis that an
+off-scale agent does not set, the plot style and saving. Importing it needs neither torch nor an
+environment."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
+
+from hypember import stats
+from hypember.controllers import REFERENCES
 
 AGENT_LABELS = {"td3": "TD3", "hyperl": "HypeRL", "polyl0_td3": "PolyL0-TD3", "sunrise": "SUNRISE",
                 "hypember": "HypEMBER"}  # in the order of the paper's figures
+REFERENCE_LABELS = {"zero": "zero action", "classical": "classical"}
+# references are dashed and grey/black, never a colour an agent could have
+REFERENCE_STYLES = {"zero": {"color": "0.55", "ls": "--"}, "classical": {"color": "black", "ls": "--"}}
 ENV_LABELS = {"ks": "Kuramoto-Sivashinsky", "gyre": "double gyre"}
 
 
 def label(algo: str) -> str:
-    """An agent's display name (a user's own agent keeps its config name)."""
-    return AGENT_LABELS.get(algo, algo)
+    """An agent's or reference controller's display name (a user's own agent keeps its name)."""
+    return AGENT_LABELS.get(algo, REFERENCE_LABELS.get(algo, algo))
+
+
+def is_reference(algo: str) -> bool:
+    return str(algo) in REFERENCES
+
+
+def split_references(names) -> tuple[list, list]:
+    """(the agents in the paper's order, the reference controllers in REFERENCES' order)."""
+    names = [str(n) for n in names]
+    return in_order([n for n in names if not is_reference(n)]), [r for r in REFERENCES if r in names]
 
 
 def in_order(names, order=tuple(AGENT_LABELS)) -> list:
@@ -22,8 +43,48 @@ def in_order(names, order=tuple(AGENT_LABELS)) -> list:
 
 
 def algos(ds) -> list:
-    """A cube's algorithms in the paper's order."""
-    return in_order(ds["algo"].values)
+    """A cube's algorithms: the agents in the paper's order, then the reference controllers."""
+    agents, references = split_references(ds["algo"].values)
+    return agents + references
+
+
+def agents(ds) -> list:
+    """A cube's trained agents in the paper's order (no reference controllers)."""
+    return split_references(ds["algo"].values)[0]
+
+
+def references(ds) -> list:
+    """A cube's reference controllers."""
+    return split_references(ds["algo"].values)[1]
+
+
+def shown_selections(algo: str, shown: dict) -> list:
+    """The selections an agent is drawn with: mean, and its shown one (HypEMBER's UA) besides."""
+    return list(dict.fromkeys(["mean", shown.get(algo, "mean")]))
+
+
+def curve_name(algo: str, selection: str) -> str:
+    return label(algo) + ("-UA" if selection != "mean" else "")
+
+
+def one_evaluation(da):
+    """A reference controller's values with its seed copies dropped: it does not train, so the
+    cube broadcasts one evaluation over `seed`, and resampling the copies as seeds would narrow
+    its interval."""
+    if "seed" not in da.dims or da.sizes["seed"] < 2:
+        return da
+    first = da.isel(seed=[0])
+    return first if bool((da.fillna(np.inf) == first.fillna(np.inf).values).all()) else da
+
+
+def summary_along(da, dim: str):
+    """stats.summarise at each point of `dim` of `da` (dims: dim, seed and optionally episode):
+    a DataFrame indexed by the coordinate of `dim`, with mean, ci_low, ci_high, std, median, iqm."""
+    import pandas as pd
+
+    rest = [d for d in ("seed", "episode") if d in da.dims and d != dim]
+    rows = [stats.summarise(da.isel({dim: i}).transpose(*rest).values) for i in range(da.sizes[dim])]
+    return pd.DataFrame(rows, index=pd.Index(da[dim].values, name=dim))
 
 
 def training_reward(returns, last_fraction: float):
@@ -32,6 +93,119 @@ def training_reward(returns, last_fraction: float):
     end dropped. Returns (the rewards, dims of `returns` but episode; the episodes averaged)."""
     last = max(1, math.floor(last_fraction * returns.sizes["episode"] + 0.5))
     return returns.isel(episode=slice(-last, None)).mean("episode"), last
+
+
+@dataclass
+class Curve:
+    """One line of a figure: its mean and optional interval band. A reference controller's curve
+    is dashed, has no band, and always sets the scale; without x it is a horizontal line."""
+    name: str
+    x: np.ndarray | None
+    mean: np.ndarray
+    low: np.ndarray | None = None
+    high: np.ndarray | None = None
+    reference: str | None = None
+
+    @classmethod
+    def of(cls, name, summary, x=None, reference=None) -> "Curve":
+        """From a summary_along table (x: its index unless given)."""
+        x = np.asarray(summary.index if x is None else x, dtype=float)
+        return cls(name, x, summary["mean"].to_numpy(), summary["ci_low"].to_numpy(),
+                   summary["ci_high"].to_numpy(), reference)
+
+
+def short(value: float) -> str:
+    """-109839.0 -> '-110k': a value for a label."""
+    for size, suffix in ((1e6, "M"), (1e3, "k")):
+        if abs(value) >= size:
+            return f"{value / size:.3g}{suffix}"
+    return f"{value:.3g}"
+
+
+def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06):
+    """(low, high, off): y-limits spanning the references and the agents on scale, and the names
+    of the agents off it (stats.off_scale on the median of each agent's mean curve). The agents'
+    mean values set the span through their 1-99 % quantiles, widened by up to `band_room` of it to
+    their extremes (an episode-wise curve's early spikes are cut at the axis, a curve over a few
+    levels keeps all its points); their bands may widen it by as much again (a band beyond is cut:
+    a failed seed inside an interval must not set the scale either)."""
+    agents = [c for c in curves if c.reference is None]
+    refs = _finite([c.mean for c in curves if c.reference is not None])
+    centres = [np.nanmedian(c.mean) if np.isfinite(c.mean).any() else np.nan for c in agents]
+    flags = stats.off_scale(centres, anchors=refs)
+    off = [c.name for c, f in zip(agents, flags) if f]
+    kept = [c for c, f in zip(agents, flags) if not f]
+    means = _finite([c.mean for c in kept])
+    if not means.size and not refs.size:
+        return -1.0, 1.0, off
+    low, high = _robust_range(means, band_room) if means.size else (refs.min(), refs.max())
+    if refs.size:
+        low, high = min(low, refs.min()), max(high, refs.max())
+    span = high - low if high > low else max(abs(high), 1.0)
+    bands = _finite([b for c in kept for b in (c.low, c.high) if b is not None])
+    if bands.size:
+        low = max(min(low, bands.min()), low - band_room * span)
+        high = min(max(high, bands.max()), high + band_room * span)
+    room = pad * (high - low if high > low else span)
+    return low - room, high + room, off
+
+
+def _finite(arrays) -> np.ndarray:
+    values = np.concatenate([np.ravel(a) for a in arrays] or [[]]).astype(float)
+    return values[np.isfinite(values)]
+
+
+def _robust_range(values, room: float, q: float = 0.01) -> tuple[float, float]:
+    """The 1-99 % quantile range of `values`, widened by up to `room` of it to their extremes."""
+    low, high = np.quantile(values, [q, 1 - q])
+    span = high - low if high > low else max(abs(high), 1.0)
+    return max(values.min(), low - room * span), min(values.max(), high + room * span)
+
+
+def draw(ax, curves: list[Curve], colours: dict | None = None, marker: str | None = "o",
+         legend_columns: int = 3) -> list[str]:
+    """Draw `curves` on `ax` with axis_limits' scale: agents as lines with their band, references
+    dashed. Where an agent's mean leaves the axis, triangles at the edge say so; an agent off scale
+    has no band and its median in the legend ("off scale, median -110k"). The legend goes below
+    the axes, where it covers no curve. Returns the names of the agents off scale."""
+    low, high, off = axis_limits(curves)
+    colours = colours or {}
+    for c in curves:
+        if c.reference is not None:
+            style = {**REFERENCE_STYLES.get(c.reference, {"color": "0.3", "ls": "--"}), "lw": 1.2}
+            if c.x is None:
+                ax.axhline(float(np.ravel(c.mean)[0]), label=c.name, **style)
+            else:
+                ax.plot(c.x, c.mean, label=c.name, **style)
+            continue
+        name = f"{c.name} (off scale, median {short(np.nanmedian(c.mean))})" if c.name in off else c.name
+        line, = ax.plot(c.x, c.mean, marker=marker, ms=3, label=name, color=colours.get(c.name))
+        _mark_edges(ax, c.x, c.mean, low, high, line.get_color())
+        if c.low is not None and c.name not in off:
+            ax.fill_between(c.x, c.low, c.high, color=line.get_color(), alpha=0.12, lw=0)
+    ax.set_ylim(low, high)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=legend_columns, fontsize=7,
+              frameon=False)
+    return off
+
+
+def _mark_edges(ax, x, y, low, high, colour, most: int = 12) -> None:
+    """Triangles at the axis edge (outside the clip) where a curve lies beyond it (at most `most`
+    per edge, evenly spread)."""
+    for beyond, edge, symbol in ((y < low, low, "v"), (y > high, high, "^")):
+        where = np.flatnonzero(beyond)
+        if not where.size:  # an empty unclipped line would still stretch the saved figure
+            continue
+        where = where[np.linspace(0, where.size - 1, min(most, where.size)).astype(int)]
+        ax.plot(np.asarray(x)[where], np.full(len(where), edge), symbol, color=colour, ms=6,
+                clip_on=False, zorder=5)
+
+
+def palette(names) -> dict:
+    """One colour per curve name, the same in every figure that draws the same agents."""
+    import seaborn as sns
+
+    return dict(zip(names, sns.color_palette("deep", len(names))))
 
 
 def set_style() -> None:

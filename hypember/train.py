@@ -128,7 +128,8 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
     updates of every loss that `agent.update` reports (critic_loss and actor_loss always; NaN
     before the first update). With `evaluator` (an `evaluate.Evaluator`), every `eval_every`
     episodes and after the last one the policy is evaluated: eval_return (and eval_success) over
-    (eval_point, selection) with eval_episode and eval_updates over eval_point, and eval_wall_time.
+    (eval_point, selection) with eval_episode and eval_updates over eval_point, eval_wall_time (the
+    evaluation's own time) and eval_train_wall_time (the training time spent before it).
     With `checkpoint` a path, the run resumes from it when it exists and rewrites it every
     `checkpoint_every` episodes and at the end.
     """
@@ -193,7 +194,8 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
         if evaluator is not None and ((episode + 1) % eval_every == 0 or last):
             t0 = time.perf_counter()
             evals.append({"episode": episode + 1, "updates": done_updates, **evaluator(agent),
-                          "wall_time": time.perf_counter() - t0})
+                          "wall_time": time.perf_counter() - t0,
+                          "train_wall_time": sum(r["wall_time"] for r in rows)})
         if checkpoint is not None and ((episode + 1) % checkpoint_every == 0 or last):
             _save(checkpoint, {"header": header, "episode": episode + 1, "rows": rows, "evals": evals,
                                "agent": agent.state_dict(), "replay": replay.state_dict(),
@@ -219,6 +221,6 @@ def _evals_dataset(evals, selections) -> xr.Dataset:
     data = {k: (dims, np.array([e[k] for e in evals], dtype=float)) for k in ("eval_return", "eval_success")
             if evals and k in evals[0]}
     data |= {f"eval_{k}": ("eval_point", np.array([e[k] for e in evals], dtype=float))
-             for k in ("episode", "updates", "wall_time")}
+             for k in ("episode", "updates", "wall_time", "train_wall_time")}
     return xr.Dataset(data, coords={"eval_point": np.arange(len(evals)),
                                     "selection": np.asarray(selections, dtype=str)})

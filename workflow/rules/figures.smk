@@ -23,7 +23,8 @@ rule fig_training:
         text=f"{R}/logs/figures/fig_training.log",
     params:
         papermill=figure_parameters(training=CUBES["training"],
-                                    last_fraction=CFG["report"]["training_reward_last"]),
+                                    last_fraction=CFG["report"]["training_reward_last"],
+                                    shown={a: hc.headline_selection(CFG, a) for a in ALGOS}),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
     shell:

@@ -1,0 +1,72 @@
+"""hypember.figures: reference controllers beside the agents, and an axis a failed agent does not set."""
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from hypember import figures  # noqa: E402
+
+
+def test_references_are_split_from_the_agents_and_come_last():
+    agents, refs = figures.split_references(["classical", "hypember", "zero", "td3", "mine"])
+    assert (agents, refs) == (["td3", "hypember", "mine"], ["zero", "classical"])
+    ds = xr.Dataset(coords={"algo": ["zero", "hypember", "classical", "td3"]})
+    assert figures.algos(ds) == ["td3", "hypember", "zero", "classical"]
+    assert (figures.label("zero"), figures.label("classical")) == ("zero action", "classical")
+    assert figures.shown_selections("zero", {"hypember": "ua_0.25"}) == ["mean"]
+    assert figures.curve_name("hypember", "ua_0.25") == "HypEMBER-UA"
+
+
+def test_a_references_seed_copies_are_one_evaluation_but_an_agents_seeds_are_kept():
+    one = np.array([[1.0, 2.0, np.nan]])
+    copies = xr.DataArray(np.repeat(one, 3, axis=0), dims=("seed", "episode"))
+    assert figures.one_evaluation(copies).sizes["seed"] == 1
+    trained = copies.copy(data=copies.values + np.arange(3)[:, None])
+    assert figures.one_evaluation(trained).sizes["seed"] == 3
+
+
+def test_summary_along_a_dimension_has_the_table_columns():
+    da = xr.DataArray(np.arange(12.0).reshape(2, 3, 2), dims=("level", "seed", "episode"),
+                      coords={"level": [0.0, 0.2]})
+    table = figures.summary_along(da, "level")
+    assert list(table.index) == [0.0, 0.2]
+    assert table.loc[0.0, "mean"] == pytest.approx(2.5) and table.loc[0.2, "median"] == pytest.approx(8.5)
+    assert {"ci_low", "ci_high", "iqm", "std", "seeds"} <= set(table.columns)
+
+
+def curves(failed=-110_000.0):
+    x = np.arange(4.0)
+    agents = [figures.Curve(name, x, base + x, base + x - 5, base + x + 5)
+              for name, base in (("a", -100.0), ("b", -120.0), ("c", -150.0), ("d", -110.0))]
+    broken = figures.Curve("broken", x, np.full(4, failed), np.full(4, 2 * failed), np.full(4, 0.0))
+    zero = figures.Curve("zero action", None, np.array([-300.0]), reference="zero")
+    return agents + [broken, zero]
+
+
+def test_a_failed_agent_is_off_scale_and_the_references_are_on_it():
+    low, high, off = figures.axis_limits(curves())
+    assert off == ["broken"]
+    assert low < -300 and -97 < high < 0  # the reference sets the bottom, not the failed agent; every
+    # point of the other agents' level curves is on the axis
+    fig, ax = plt.subplots()
+    assert figures.draw(ax, curves()) == ["broken"]
+    assert ax.get_ylim() == pytest.approx((low, high))
+    labels = ax.get_legend_handles_labels()[1]
+    assert "broken (off scale, median -110k)" in labels and "zero action" in labels
+    plt.close(fig)
+
+
+def test_without_a_failure_nothing_is_off_scale():
+    low, high, off = figures.axis_limits(curves(failed=-160.0))
+    assert off == [] and low < -300 and high > -97
+
+
+def test_an_early_spike_of_an_episode_curve_is_cut_at_the_axis():
+    rng = np.random.default_rng(0)
+    episodes = [figures.Curve(n, np.arange(200.0), -100 + 10 * rng.standard_normal(200)) for n in "abc"]
+    episodes[0].mean[5] = -2000.0  # one bad exploration episode
+    low, high, off = figures.axis_limits(episodes)
+    assert off == [] and -2000 < low < min(np.delete(episodes[0].mean, 5).min(), episodes[1].mean.min())
