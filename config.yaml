@@ -54,12 +54,18 @@ training:
   replay_size: 1000000
   checkpoint_every: 10    # episodes between atomic checkpoints
   log_every: 10           # episodes between progress lines
+  # Evaluation during training: every eval_every episodes the deterministic policy (mean, and an
+  # ensemble's headline UA selection) runs eval_episodes full-length evaluation episodes, drawn
+  # from eval_seed (common random numbers, not the sweeps' episodes; no training stream used).
+  eval_every: {ks: 100, gyre: 500}
+  eval_episodes: 10
+  eval_seed: 4242
 
 # Shared by every algorithm; an algorithm block may override any of them.
 agent_defaults:
   gamma: 0.99
   tau: 0.005
-  policy_delay: 2
+  policy_delay: 2     # TD3 family: actor and target updates every 2nd; the sunrise family overrides it
 
 algorithms:
   td3:
@@ -70,8 +76,8 @@ algorithms:
     actor_lr: 3.0e-4
     critic_lr: 3.0e-4
     explore_noise: 0.1
-    target_noise: 0.2
-    noise_clip: 0.5
+    target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
+    noise_clip: 0.0
   hyperl:
     family: td3
     actor: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
@@ -80,21 +86,24 @@ algorithms:
     actor_lr: 1.0e-6
     critic_lr: 5.0e-5
     explore_noise: 0.1
-    target_noise: 0.2
-    noise_clip: 0.5
+    target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
+    noise_clip: 0.0
   polyl0_td3:
     family: td3
     actor: {type: poly, degree: 2, drop_rate: 0.2, temperature: 0.6666666666666666,
-            stretch: [-0.1, 1.1], l0_weight_decay: 1.0e-5, l0_penalty: 1.0e-3}
+            stretch: [-0.1, 1.1], l0_weight_decay: 1.0e-5, l0_penalty: 1.0e-3,
+            adamw_weight_decay: 0.01}   # the authors' AdamW (lr 1e-3, weight decay 0.01)
     critic: {type: mlp, hidden: [256, 256]}
     critic_loss: mse
     actor_lr: 1.0e-3
     critic_lr: 3.0e-4
     explore_noise: 0.1
-    target_noise: 0.2
-    noise_clip: 0.5
+    target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
+    noise_clip: 0.0
   sunrise:
     family: sunrise
+    policy_delay: 1     # actors and entropy coefficients every update (Algorithm 1, the authors' code)
+    target_delay: 2     # the target critics' soft update every 2nd update (the paper's "target delay")
     ensemble_size: 5
     actor: {type: mlp, hidden: [1024, 1024]}
     critic: {type: mlp, hidden: [1024, 1024]}
@@ -108,6 +117,8 @@ algorithms:
     bellman_temperature: 20.0
   hypember:
     family: sunrise
+    policy_delay: 1     # actors and entropy coefficients every update (Algorithm 1, the authors' code)
+    target_delay: 2     # the target critics' soft update every 2nd update (the paper's "target delay")
     ensemble_size: 5
     actor: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
     critic: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
@@ -119,6 +130,14 @@ algorithms:
     log_std_bounds: [-10.0, 2.0]
     ucb_eta: 5.0
     bellman_temperature: 20.0
+
+# Reference controllers, evaluated by the sweeps and fixed cases beside the agents (no training):
+# settings per environment (hypember/controllers.py says what each law does).
+references:
+  zero: {}
+  classical:
+    ks: {gain: 16.0}    # a = clip(-gain * sensors): the best of benchmarks/tune_classical.py's grid
+    gyre: {}            # head for the observed target at full speed
 
 robustness:
   scenarios: [measurement, misspecification, combined]
@@ -163,10 +182,13 @@ scales:
       episodes: {ks: 200, gyre: 120}
       warmup_episodes: 5
       updates_per_episode: {ks: 25, gyre: 100}
+      eval_every: {ks: 25, gyre: 20}
     algorithms:
-      sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4}
+      # policy_delay 2 for the ensembles (compute: halves the actor cost at quick size)
+      sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4,
+                policy_delay: 2}
       hypember: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
-                 actor_lr: 1.0e-4, critic_lr: 3.0e-4}
+                 actor_lr: 1.0e-4, critic_lr: 3.0e-4, policy_delay: 2}
       hyperl: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
                actor_lr: 1.0e-4, critic_lr: 3.0e-4}
     robustness: {episodes: 10}
@@ -183,6 +205,8 @@ scales:
       replay_size: 10000
       checkpoint_every: 1
       log_every: 1
+      eval_every: {ks: 1, gyre: 1}
+      eval_episodes: 2
     algorithms:
       td3: {actor: {hidden: [32, 32]}, critic: {hidden: [32, 32]}}
       hyperl: {actor: {trunk: [32], blocks: 0, generated: [16]}, critic: {trunk: [32], blocks: 0, generated: [16]}}

@@ -5,7 +5,7 @@
 Prints, for every agent at the quick and the paper network sizes (config.yaml's algorithms, the
 quick scale's overrides deep-merged in), with KS dimensions (obs 9, act 8) and batch 256:
 updates per second (fp32 and bf16 autocast), the GEMM FLOPs of one update (counted with
-torch.utils.flop_counter.FlopCounterMode, averaged over a policy-delay cycle), the achieved
+torch.utils.flop_counter.FlopCounterMode, averaged over a cycle of the actor and target delays), the achieved
 fraction of the float32 GEMM throughput measured in the same run with the same thread count, the
 speed-up over a naive per-member Python loop (separate nn.Linear / HyperNet(n=1) modules and one
 fused Adam per member, the same algorithm), the ceiling of that speed-up (the naive time over the
@@ -141,16 +141,19 @@ class NaiveTD3:
         self.qs, self.q_fn = [m for m, _ in made], made[0][1]
         self.q_t = [copy.deepcopy(m) for m in self.qs]
         self.q_opt = [_adam(m, hp["critic_lr"]) for m in self.qs]
-        self.pi_opt = _adam(self.pi, hp["actor_lr"])
         self.poly = hp["actor"]["type"] == "poly"
+        self.pi_opt = (torch.optim.AdamW(self.pi.parameters(), lr=hp["actor_lr"], fused=True,
+                                         weight_decay=hp["actor"]["adamw_weight_decay"])
+                       if self.poly else _adam(self.pi, hp["actor_lr"]))
 
     def update(self, b):
         hp, qf = self.hp, self.q_fn
         obs, act, rew, nobs, term = b["obs"], b["action"], b["reward"], b["next_obs"], b["terminated"]
         with torch.no_grad():
             na = torch.tanh(self.pi_fn(self.pi_t, nobs))
-            noise = (hp["target_noise"] * torch.randn_like(na)).clamp(-hp["noise_clip"], hp["noise_clip"])
-            na = (na + noise).clamp(-1, 1)
+            if hp["target_noise"] > 0:
+                noise = (hp["target_noise"] * torch.randn_like(na)).clamp(-hp["noise_clip"], hp["noise_clip"])
+                na = (na + noise).clamp(-1, 1)
             tq = torch.min(qf(self.q_t[0], nobs, na), qf(self.q_t[1], nobs, na))
             y = rew + hp["gamma"] * (1 - term) * tq
         for m, opt in zip(self.qs, self.q_opt):
@@ -188,7 +191,8 @@ class NaiveSunrise:
         self.q_opt = [_adam(m, hp["critic_lr"]) for m in self.qs]
         self.log_alpha = [torch.tensor(math.log(hp["init_alpha"]), requires_grad=True)
                           for _ in range(n)]
-        self.a_opt = [torch.optim.Adam([la], lr=hp["alpha_lr"]) for la in self.log_alpha]
+        self.a_opt = [torch.optim.Adam([la], lr=hp["alpha_lr"], betas=(0.5, 0.999))
+                      for la in self.log_alpha]
 
     def _sample(self, i, obs):
         out = self.pi_fn(self.pis[i], obs)
@@ -224,6 +228,8 @@ class NaiveSunrise:
                 self.a_opt[i].zero_grad(set_to_none=True)
                 aloss.backward()
                 self.a_opt[i].step()
+        if self.updates % hp["target_delay"] == 0:
+            for i in range(n):
                 _soft(self.q_t[i], self.qs[i], hp["tau"])
 
 
@@ -317,7 +323,7 @@ def main(argv=None) -> int:
         for name in names:
             hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": args.threads}
             agent = agents.make(name, obs_space, act_space, **hp)
-            delay = hp["policy_delay"]
+            delay = math.lcm(hp["policy_delay"], hp.get("target_delay", 1))  # one full schedule cycle
             flops = count_flops(agent.update, batch, delay)
             sec = time_updates(agent.update, batch, args.budget)
             bf = agents.make(name, obs_space, act_space, **{**hp, "precision": "bf16"})

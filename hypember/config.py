@@ -154,8 +154,9 @@ def load(path: str | Path = "config.yaml", scale: str | None = None) -> dict:
 def check(config: dict) -> None:
     """What the schema cannot see, checked by the code that will use it, before any job starts:
     every algorithm's hyperparameters are validated, every environment is built with its training
-    and its evaluation kwargs (all of its constructor arguments given), and every fixed case's
-    reset options are tried on its environment."""
+    and its evaluation kwargs (all of its constructor arguments given), every fixed case's
+    reset options are tried on its environment, and every reference controller is built for
+    every environment."""
     import gymnasium as gym
 
     import hypember  # noqa: F401  (registers the ids)
@@ -168,14 +169,6 @@ def check(config: dict) -> None:
             validate_hparams(algo, agent_hparams(config, algo, seed=0))
         except ValueError as err:
             raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
-    for ref in references(config):
-        for name in config["envs"]:
-            settings = reference(config, ref, name)["settings"]
-            try:
-                space = make_vec(name, 1, **eval_env_kwargs(config, name)).single_action_space
-                controllers.make(ref, name, space, **settings)
-            except (TypeError, ValueError) as err:
-                raise ConfigError(f"config key 'references.{ref}': {err}") from err
     for name, env in config["envs"].items():
         missing = [p for p in constructor_args(name) if p not in env["kwargs"]]
         if missing:  # the constructor's defaults are for the Python API, never a silent fallback
@@ -193,6 +186,13 @@ def check(config: dict) -> None:
                 raise ConfigError(f"config key 'cases.{name}.reset': {err}") from err
             finally:
                 built.close()
+    for ref in references(config):  # after the envs: a reference is built for each of them
+        for name in config["envs"]:
+            space = make_vec(name, 1, **eval_env_kwargs(config, name)).single_action_space
+            try:
+                controllers.make(ref, name, space, **reference(config, ref, name)["settings"])
+            except ValueError as err:
+                raise ConfigError(f"config key 'references.{ref}': {err}") from err
 
 
 def is_ensemble(config: dict, algo: str) -> bool:

@@ -20,7 +20,8 @@ NETS = {
     "hyperl": ({"type": "hyper", "trunk": [16], "blocks": 1, "generated": [8]},
                {"type": "hyper", "trunk": [16], "blocks": 1, "generated": [8]}),
     "polyl0_td3": ({"type": "poly", "degree": 2, "drop_rate": 0.2, "temperature": 2 / 3,
-                    "stretch": [-0.1, 1.1], "l0_weight_decay": 1e-5, "l0_penalty": 1e-3},
+                    "stretch": [-0.1, 1.1], "l0_weight_decay": 1e-5, "l0_penalty": 1e-3,
+                    "adamw_weight_decay": 0.01},
                    {"type": "mlp", "hidden": [16, 16]}),
     "sunrise": ({"type": "mlp", "hidden": [16, 16]}, {"type": "mlp", "hidden": [16, 16]}),
     "hypember": ({"type": "hyper", "trunk": [16, 24], "blocks": 1, "generated": [8]},
@@ -35,7 +36,7 @@ def hparams(name, **extra):
     if name in agents.TD3_NAMES:
         hp.update(family="td3", explore_noise=0.1, target_noise=0.2, noise_clip=0.5)
     else:
-        hp.update(family="sunrise", ensemble_size=3, alpha_lr=1e-4, init_alpha=0.1,
+        hp.update(family="sunrise", target_delay=2, ensemble_size=3, alpha_lr=1e-4, init_alpha=0.1,
                   log_std_bounds=[-10.0, 2.0], ucb_eta=5.0, bellman_temperature=20.0)
     hp.update(extra)
     return hp
@@ -195,11 +196,108 @@ def test_api_shapes_bounds_and_update(name):
     for _ in range(2):
         info.update(agent.update(batch()))
     assert "critic_loss" in info and "actor_loss" in info
-    assert all(isinstance(v, float) and math.isfinite(v) for v in info.values())
+    # detached 0-dim tensors on the agent's device: the caller fetches them when it wants
+    assert all(isinstance(v, torch.Tensor) and v.dim() == 0 and not v.requires_grad
+               and v.device == agent.device and v.dtype == torch.float32
+               and math.isfinite(float(v)) for v in info.values())
     assert agent.updates == 2
     torch_batch = {k: torch.as_tensor(v) for k, v in batch().items()}
     torch_batch["terminated"] = torch_batch["terminated"].bool()
     agent.update(torch_batch)
+
+
+def test_td3_target_without_smoothing_is_hand_computed_and_draws_nothing():
+    """target_noise 0 (the paper's target, the authors' code): y = r + gamma (1 - term)
+    min_j Qtarg_j(s', pi_targ(s')), evaluated here member by member through the real networks,
+    and the agent's random stream is untouched."""
+    agent = make("td3", target_noise=0.0, noise_clip=0.0, gamma=0.9)
+    with torch.no_grad():  # targets that differ from the online networks
+        for p in list(agent.actor_target.parameters()) + list(agent.critic_target.parameters()):
+            p.add_(0.1 * torch.randn_like(p))
+    b = batch(b=16, seed=5)
+    nobs, rew, term = (torch.as_tensor(b[k]) for k in ("next_obs", "reward", "terminated"))
+    layers = agent.actor_target.net.layers
+    h = nobs
+    for i, layer in enumerate(layers):
+        h = h @ layer.weight[0] + layer.bias[0]
+        h = torch.relu(h) if i < len(layers) - 1 else torch.tanh(h)
+    qs = []
+    for j in range(2):
+        x = torch.cat([nobs, h], -1)
+        clayers = agent.critic_target.net.layers
+        for i, layer in enumerate(clayers):
+            x = x @ layer.weight[j] + layer.bias[j]
+            if i < len(clayers) - 1:
+                x = torch.relu(x)
+        qs.append(x[:, 0])
+    want = rew + 0.9 * (1 - term) * torch.minimum(qs[0], qs[1])
+    state = agent.generator.get_state()
+    y = agent.targets(rew, nobs, term)
+    torch.testing.assert_close(y, want, atol=1e-5, rtol=1e-5)
+    assert torch.equal(agent.generator.get_state(), state)
+    smoothed = make("td3", target_noise=0.2, noise_clip=0.5)
+    smoothed.targets(rew, nobs, term)
+    assert not torch.equal(smoothed.generator.get_state(), state)
+
+
+def _snapshot(module):
+    return [p.detach().clone() for p in module.parameters()]
+
+
+def _changed(before, module):
+    return any(not torch.equal(a, b) for a, b in zip(before, module.parameters()))
+
+
+@pytest.mark.parametrize("name", agents.SUNRISE_NAMES)
+def test_sunrise_actor_every_update_and_target_every_target_delay(name):
+    """policy_delay 1, target_delay 2 (Algorithm 1): actors, entropy coefficients and critics
+    change at every update, the target critics only at every 2nd."""
+    agent = make(name, policy_delay=1, target_delay=2, alpha_lr=1e-2)
+    for i in range(1, 5):
+        actor, target, alpha = _snapshot(agent.actor), _snapshot(agent.critic_target), agent.log_alpha.clone()
+        critic = _snapshot(agent.critic)
+        info = agent.update(batch(seed=i))
+        assert "actor_loss" in info and "alpha" in info
+        assert _changed(actor, agent.actor) and _changed(critic, agent.critic)
+        assert not torch.equal(alpha, agent.log_alpha)
+        assert _changed(target, agent.critic_target) == (i % 2 == 0), i
+
+
+def test_sunrise_actor_delay_and_target_delay_are_independent():
+    agent = make("sunrise", policy_delay=2, target_delay=3)
+    for i in range(1, 7):
+        actor, target = _snapshot(agent.actor), _snapshot(agent.critic_target)
+        info = agent.update(batch(seed=i))
+        assert _changed(actor, agent.actor) == (i % 2 == 0) == ("actor_loss" in info), i
+        assert _changed(target, agent.critic_target) == (i % 3 == 0), i
+
+
+def test_optimisers_as_in_the_authors_code():
+    poly = make("polyl0_td3")
+    assert isinstance(poly.actor_opt, torch.optim.AdamW)
+    assert poly.actor_opt.param_groups[0]["weight_decay"] == 0.01
+    assert poly.actor_opt.param_groups[0]["lr"] == 1e-3
+    assert type(poly.critic_opt) is torch.optim.Adam
+    assert type(make("td3").actor_opt) is torch.optim.Adam
+    ens = make("hypember")
+    assert ens.alpha_opt.param_groups[0]["betas"] == (0.5, 0.999)
+    assert ens.actor_opt.param_groups[0]["betas"] == (0.9, 0.999)
+
+
+@pytest.mark.parametrize("name", agents.NAMES)
+def test_update_never_synchronises_with_the_host(name, monkeypatch):
+    """No .item() / float() / bool() of a tensor inside update: the caller fetches the dict."""
+    agent = make(name, policy_delay=1) if name in agents.SUNRISE_NAMES else make(name)
+    b = {k: torch.as_tensor(v) for k, v in batch().items()}
+
+    def boom(*args, **kwargs):
+        raise AssertionError("host synchronisation inside update")
+
+    for attr in ("item", "__float__", "__int__", "__bool__", "tolist", "numpy"):
+        monkeypatch.setattr(torch.Tensor, attr, boom)
+    infos = [agent.update(b) for _ in range(2)]
+    monkeypatch.undo()
+    assert "actor_loss" in infos[1] and all(math.isfinite(float(v)) for v in infos[1].values())
 
 
 def test_policy_delay_and_alpha_learning():
@@ -241,7 +339,7 @@ def test_checkpoint_resumes_bit_identically(name):
     resumed.load_state_dict(sd)
     for i in range(3, 6):
         x, y = agent.update(batch(seed=i)), resumed.update(batch(seed=i))
-        assert x == y
+        assert {k: float(v) for k, v in x.items()} == {k: float(v) for k, v in y.items()}
     obs = np.ones((4, 3), np.float32)
     np.testing.assert_array_equal(agent.act(obs), resumed.act(obs))
     for p, q in zip(agent.actor.parameters(), resumed.actor.parameters()):
@@ -279,6 +377,8 @@ def test_bad_hyperparameter_td3(key, value, match):
     ("log_std_bounds", [2.0, -10.0], "'log_std_bounds'"),
     ("init_alpha", 0.0, "'init_alpha'"),
     ("bellman_temperature", "20", "'bellman_temperature'"),
+    ("target_delay", 0, "'target_delay' must be an int >= 1"),
+    ("policy_delay", 0, "'policy_delay' must be an int >= 1"),
 ])
 def test_bad_hyperparameter_sunrise(key, value, match):
     with pytest.raises(ValueError, match=match):
@@ -294,6 +394,16 @@ def test_missing_and_unknown_hyperparameters():
         agents.make("hypember", OBS, ACT, **hparams("hypember"), explore_noise=0.1)
     with pytest.raises(ValueError, match="unknown hyperparameter 'lr'"):
         agents.make("td3", OBS, ACT, **hparams("td3"), lr=1e-3)
+    with pytest.raises(ValueError, match="unknown hyperparameter 'target_delay'"):
+        agents.make("td3", OBS, ACT, **hparams("td3"), target_delay=2)  # TD3: targets follow the actor
+    hp = hparams("sunrise")
+    del hp["target_delay"]
+    with pytest.raises(ValueError, match="'target_delay' is missing"):
+        agents.make("sunrise", OBS, ACT, **hp)
+    hp = hparams("polyl0_td3")
+    del hp["actor"]["adamw_weight_decay"]
+    with pytest.raises(ValueError, match=r"actor\.adamw_weight_decay' is missing"):
+        agents.make("polyl0_td3", OBS, ACT, **hp)
 
 
 def test_bad_spaces_and_observation_shapes():

@@ -28,6 +28,10 @@ def error_of(raw, change):
     (lambda c: c["algorithms"]["sunrise"].update(actorlr=1e-3), "algorithms.sunrise"),
     (lambda c: c["algorithms"]["td3"]["actor"].update(hidden=[0, 8]), "algorithms.td3.actor.hidden.0"),
     (lambda c: c["algorithms"]["sunrise"].pop("ucb_eta"), "algorithms.sunrise"),
+    (lambda c: c["algorithms"]["hypember"].pop("target_delay"), "algorithms.hypember"),
+    (lambda c: c["algorithms"]["sunrise"].pop("policy_delay"), "algorithms.sunrise"),  # no silent TD3 default
+    (lambda c: c["algorithms"]["td3"].update(target_delay=2), "algorithms.td3"),
+    (lambda c: c["algorithms"]["polyl0_td3"]["actor"].pop("adamw_weight_decay"), "algorithms.polyl0_td3.actor"),
     (lambda c: c["training"].update(seeds=[]), "training.seeds"),
     (lambda c: c["cases"]["ks"].update(algos=["td4"]), "cases.ks.algos.0"),
     (lambda c: c["report"].update(training_reward_last=0), "report.training_reward_last"),
@@ -40,6 +44,11 @@ def error_of(raw, change):
     (lambda c: c["algorithms"]["hyperl"]["critic"].update(blocks=-1), "algorithms.hyperl.critic.blocks"),
     (lambda c: c["algorithms"]["td3"]["actor"].update(type="MLP"), "algorithms.td3.actor.type"),
     (lambda c: c.update(scale="huge"), "scale"),
+    (lambda c: c["references"]["classical"]["ks"].update(gain=-1.0), "references.classical.ks.gain"),
+    (lambda c: c["references"].update(pid={}), "references"),
+    (lambda c: c["training"]["eval_every"].update(ks=0), "training.eval_every.ks"),
+    (lambda c: c["training"]["eval_every"].update(gyre=5001), "training.eval_every.gyre"),
+    (lambda c: c["training"].update(eval_episodes=0), "training.eval_episodes"),
     (lambda c: c["scales"]["smoke"]["training"].update(seedz=[1]) or c.update(scale="smoke"),
      "scales.smoke.training.seedz"),
     (lambda c: c["scales"]["smoke"]["robustness"].update(levels=[2.0]) or c.update(scale="smoke"),
@@ -103,6 +112,13 @@ LIMITS = [
     ("polyl0_td3", ("actor", "degree"), 3, True), ("polyl0_td3", ("actor", "degree"), 4, False),
     ("polyl0_td3", ("actor", "drop_rate"), 1.0, False), ("polyl0_td3", ("actor", "temperature"), 0.0, False),
     ("polyl0_td3", ("actor", "l0_penalty"), -0.1, False),
+    ("polyl0_td3", ("actor", "adamw_weight_decay"), 0.0, True),
+    ("polyl0_td3", ("actor", "adamw_weight_decay"), -0.01, False),
+    ("td3", ("target_noise",), 0.0, True), ("td3", ("target_noise",), -0.1, False),
+    ("td3", ("noise_clip",), -0.5, False),
+    ("sunrise", ("target_delay",), 1, True), ("sunrise", ("target_delay",), 0, False),
+    ("sunrise", ("target_delay",), 2.0, False), ("hypember", ("policy_delay",), 0, False),
+    ("hypember", ("policy_delay",), 3, True),
 ]
 
 

@@ -1,4 +1,4 @@
-"""Every agent, from a fixed seed, learns a small parametrised control task within seconds.
+"""Every agent learns a small parametrised control task within seconds.
 
 Task: x' = x + dt (mu x + u) (dt 0.2, x clipped to [-5, 5]), observation [x, mu], reward
 -x^2 - 0.1 u^2, 50-step episodes (time limit = truncated), x0 ~ U(-1, 1) and mu ~ U(-1, 1) drawn
@@ -7,9 +7,17 @@ evaluation episodes a uniform random policy earns about -309, zero action about 
 reach -1 to -6 (seeds 0, 1, 2 measured), a margin of 50x.
 The loop (collect with act("explore"), ReplayBuffer, update) is written here; it does not use
 hypember.train.
+
+Robust to float rounding (other CPUs, thread counts, bf16): the asserted return, a twentieth of
+random's, lies far beyond what one seed reaches (margins 5x to 15x), except for PolyL0-TD3
+(about 2.5x), which is scored by the median over three seeds. The environment variables
+HYPEMBER_TEST_THREADS (torch threads, default 1) and HYPEMBER_TEST_PRECISION (fp32 | bf16,
+default fp32) rerun every test under other rounding.
 """
 from __future__ import annotations
 
+import os
+import statistics
 import time
 
 import gymnasium as gym
@@ -63,13 +71,19 @@ SMALL = {
 }
 BASE = {
     "td3": {"family": "td3", "critic_loss": "mse", "actor_lr": 1e-3, "critic_lr": 1e-3,
-            "explore_noise": 0.1, "target_noise": 0.2, "noise_clip": 0.5},
-    "sunrise": {"family": "sunrise", "critic_loss": "huber", "actor_lr": 1e-3, "critic_lr": 1e-3,
+            "explore_noise": 0.1, "target_noise": 0.0, "noise_clip": 0.0},
+    # actor every 2nd update (as the quick scale: compute), targets every 2nd (the paper)
+    "sunrise": {"family": "sunrise", "target_delay": 2, "critic_loss": "huber", "actor_lr": 1e-3,
+                "critic_lr": 1e-3,
                 "alpha_lr": 1e-3, "init_alpha": 0.1, "log_std_bounds": [-10.0, 2.0],
                 "ucb_eta": 5.0, "bellman_temperature": 20.0},
 }
 POLY = {"type": "poly", "degree": 2, "drop_rate": 0.2, "temperature": 2 / 3,
-        "stretch": [-0.1, 1.1], "l0_weight_decay": 1e-5, "l0_penalty": 1e-3}
+        "stretch": [-0.1, 1.1], "l0_weight_decay": 1e-5, "l0_penalty": 1e-3,
+        "adamw_weight_decay": 0.01}
+THREADS = int(os.environ.get("HYPEMBER_TEST_THREADS", "1"))
+PRECISION = os.environ.get("HYPEMBER_TEST_PRECISION", "fp32")
+SEEDS = {"polyl0_td3": (0, 1, 2)}  # the narrowest margin: median over seeds; others seed 0
 
 
 def hparams(name: str, **extra) -> dict:
@@ -78,7 +92,7 @@ def hparams(name: str, **extra) -> dict:
     if name == "polyl0_td3":
         hp["actor"] = dict(POLY)
     hp.update(SMALL[name])
-    hp.update(seed=0, threads=1, device="cpu")
+    hp.update(seed=0, threads=THREADS, device="cpu", precision=PRECISION)
     hp.update(extra)
     return hp
 
@@ -123,32 +137,40 @@ def random_return(env) -> float:
     return evaluate(env, lambda o: rng.uniform(-2, 2, 1).astype(np.float32))
 
 
+def learned_returns(name: str, **extra) -> list[float]:
+    """The trained deterministic policy's return, one per seed of SEEDS (default: seed 0)."""
+    env, out = ParamLinearEnv(), []
+    for seed in SEEDS.get(name, (0,)):
+        agent = agents.make(name, env.observation_space, env.action_space,
+                            **hparams(name, seed=seed, **extra))
+        train(agent, env, EPISODES, WARMUP, seed=seed)
+        out.append(evaluate(env, lambda o: agent.act(o, mode="mean")))
+    return out
+
+
 @pytest.mark.parametrize("name", agents.NAMES)
 def test_agent_beats_random(name):
     env = ParamLinearEnv()
     start = time.perf_counter()
-    agent = agents.make(name, env.observation_space, env.action_space, **hparams(name))
-    train(agent, env, EPISODES, WARMUP)
-    learned = evaluate(env, lambda o: agent.act(o, mode="mean"))
+    learned = learned_returns(name)
     rand = random_return(env)
     zero = evaluate(env, lambda o: np.zeros(1, np.float32))
     elapsed = time.perf_counter() - start
-    print(f"{name}: learned {learned:.2f} random {rand:.2f} zero {zero:.2f} ({elapsed:.1f} s)")
+    print(f"{name} ({THREADS} threads, {PRECISION}): learned {[round(x, 2) for x in learned]} "
+          f"random {rand:.2f} zero {zero:.2f} ({elapsed:.1f} s)")
     # random about -309, zero action about -300, the trained agents -1 to -6
-    assert learned > 0.05 * rand and learned > 0.05 * zero, (name, learned, rand, zero)
-    assert elapsed < 45
+    mid = statistics.median(learned)
+    assert mid > 0.05 * rand and mid > 0.05 * zero, (name, learned, rand, zero)
+    if THREADS == 1:  # the time bound is for the default; more threads on a busy CPU can crawl
+        assert elapsed < 45
 
 
 @pytest.mark.parametrize("name", ["td3", "hypember"])
 def test_agent_learns_in_bf16(name):
     """precision: bf16 (autocast of the networks) keeps the learning quality on this task."""
-    env = ParamLinearEnv()
-    agent = agents.make(name, env.observation_space, env.action_space,
-                        **hparams(name, precision="bf16"))
-    train(agent, env, EPISODES, WARMUP)
-    learned = evaluate(env, lambda o: agent.act(o, mode="mean"))
-    print(f"{name} bf16: learned {learned:.2f}")
-    assert learned > 0.05 * random_return(env), (name, learned)
+    learned = learned_returns(name, precision="bf16")
+    print(f"{name} bf16: learned {[round(x, 2) for x in learned]}")
+    assert statistics.median(learned) > 0.05 * random_return(ParamLinearEnv()), (name, learned)
 
 
 if __name__ == "__main__":  # tuning aid: python tests/test_learning.py [names...] [--bf16]

@@ -46,7 +46,9 @@ def ref_hyper(params, net: HyperNet, z, x):
 
     e = z
     for si, stage in enumerate(net.trunk):
-        e = torch.relu(lin(f"trunk.{si}.0", e))
+        e = lin(f"trunk.{si}.0", e)  # a pre-activation, as in the authors' trunk ...
+        if len(stage) == 1:
+            e = torch.relu(e)  # ... except without blocks (ours: else the trunk is affine)
         for bi in range(1, len(stage)):
             p = f"trunk.{si}.{bi}"
             e = e + lin(f"{p}.fc2", torch.relu(lin(f"{p}.fc1", torch.relu(e))))
@@ -157,6 +159,34 @@ def test_generated_layer_is_s_times_Wx_plus_b():
     torch.testing.assert_close(y, hand, **TOL)
 
 
+def test_hyper_trunk_feeds_the_pre_activation_to_the_blocks():
+    """The authors' Meta_Embedding: Linear -> ResBlocks (each starting with a ReLU) -> Linear ...,
+    no ReLU after a Linear; so a negative pre-activation reaches the embedding through the skip."""
+    net = HyperNet(1, 2, 2, 1, {"trunk": [3], "blocks": 1, "generated": []}, generator=gen())
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        net.trunk[0][0].bias.copy_(torch.tensor([[-1.0, 2.0, -3.0]]))
+    torch.testing.assert_close(net.embed(torch.zeros(4, 2))[0], torch.tensor([[-1.0, 2.0, -3.0]] * 4))
+    flat = HyperNet(1, 2, 2, 1, {"trunk": [3], "blocks": 0, "generated": []}, generator=gen())
+    with torch.no_grad():
+        for p in flat.parameters():
+            p.zero_()
+        flat.trunk[0][0].bias.copy_(torch.tensor([[-1.0, 2.0, -3.0]]))
+    torch.testing.assert_close(flat.embed(torch.zeros(1, 2))[0], torch.tensor([[0.0, 2.0, 0.0]]))
+
+
+def test_hyper_trunk_initialisation_is_the_authors():
+    """Trunk and block weights U(+-1/(2 sqrt(fan_in))), biases U(+-1/sqrt(fan_in))."""
+    net = HyperNet(4, 9, 9, 2, {"trunk": [64, 128], "blocks": 1, "generated": [8]}, generator=gen())
+    for layer, fan_in in [(net.trunk[0][0], 9), (net.trunk[0][1].fc1, 64), (net.trunk[1][0], 64),
+                          (net.trunk[1][1].fc2, 128)]:
+        bound = 0.5 / math.sqrt(fan_in)
+        assert 0.9 * bound < layer.weight.abs().max() <= bound
+        assert layer.bias.abs().max() > bound  # the default bias bound is twice as wide
+        assert layer.bias.abs().max() <= 2 * bound
+
+
 def test_hyper_head_initialisation():
     net = HyperNet(2, 9, 17, 1, {"trunk": [64], "blocks": 0, "generated": [32]}, generator=gen())
     first, last = net.heads
@@ -209,19 +239,41 @@ def test_l0_gate_training_samples():
     assert torch.equal(gate.sample((4,), gen(3)), gate.sample((4,), gen(3)))
 
 
+POLY_SPEC = {"degree": 2, "drop_rate": 0.2, "temperature": 2 / 3, "stretch": [-0.1, 1.1],
+             "l0_weight_decay": 1e-5, "l0_penalty": 1e-3, "adamw_weight_decay": 0.01}
+
+
 def test_poly_actor_gates_and_regularizer():
-    spec = {"degree": 2, "drop_rate": 0.2, "temperature": 2 / 3, "stretch": [-0.1, 1.1],
-            "l0_weight_decay": 1e-5, "l0_penalty": 1e-3}
+    spec = dict(POLY_SPEC, l0_weight_decay=0.5, l0_penalty=2e-3)
     actor = PolyL0Actor(1, 3, 2, spec, generator=gen())
     obs = torch.randn(6, 3)
     phi = PolyFeatures(3, 2)(obs)
     torch.testing.assert_close(actor(obs)[0], phi @ (actor.weight * 0.86), **TOL)
     assert actor(obs, sample=True, generator=gen()).shape == (1, 6, 2)
     p = actor.gate.prob_nonzero()
-    want = (p * (1e-3 + 0.5 * 1e-5 * actor.weight ** 2)).sum()
+    # the authors' L0Dense: reg_coeff * sum P(gate != 0) (lamba 1 + 0.5 weight_decay Xi^2),
+    # so the L2 term is scaled by the penalty coefficient too
+    want = 2e-3 * (p * (1.0 + 0.5 * 0.5 * actor.weight ** 2)).sum()
     torch.testing.assert_close(actor.regularization(), want)
+    assert actor.regularization().item() != pytest.approx(
+        (p * (2e-3 + 0.5 * 0.5 * actor.weight ** 2)).sum().item(), rel=1e-3)
+
+
+def test_poly_gate_mask_is_shared_across_the_batch():
+    """Training (sample=True): one mask per call for the whole batch (the authors' L0Dense with
+    local_rep=False), so equal observations give equal actions, and the action is
+    Theta(z) (Xi * Z) with the Z a same-seeded gate draw gives."""
+    actor = PolyL0Actor(1, 3, 2, POLY_SPEC, generator=gen())
+    obs = torch.randn(1, 3).expand(64, 3)
+    out = actor(obs, sample=True, generator=gen(7))[0]
+    assert torch.equal(out, out[:1].expand_as(out))
+    mask = actor.gate.sample((), gen(7))
+    assert mask.shape == (10, 2) and not torch.all(mask == mask[0, 0])
+    torch.testing.assert_close(out, PolyFeatures(3, 2)(obs) @ (actor.weight * mask), **TOL)
+    other = actor(obs, sample=True, generator=gen(8))[0]
+    assert not torch.equal(out, other)  # another call, another mask
     with pytest.raises(ValueError, match="single network"):
-        PolyL0Actor(2, 3, 2, spec)
+        PolyL0Actor(2, 3, 2, POLY_SPEC)
 
 
 def test_factory_and_spec_errors():
@@ -239,5 +291,7 @@ def test_factory_and_spec_errors():
         check_spec({"type": "mlp", "hidden": [8], "width": 3}, "actor", ("mlp",))
     with pytest.raises(ValueError, match=r"actor\.drop_rate"):
         check_spec({"type": "poly", "degree": 2, "drop_rate": 1.5, "temperature": 0.5,
-                    "stretch": [-0.1, 1.1], "l0_weight_decay": 0, "l0_penalty": 0},
-                   "actor", ("poly",))
+                    "stretch": [-0.1, 1.1], "l0_weight_decay": 0, "l0_penalty": 0,
+                    "adamw_weight_decay": 0.01}, "actor", ("poly",))
+    with pytest.raises(ValueError, match=r"actor\.adamw_weight_decay"):
+        check_spec({"type": "poly", **{**POLY_SPEC, "adamw_weight_decay": -0.01}}, "actor", ("poly",))

@@ -10,7 +10,7 @@ ValueError naming it.
 
 An agent has act(obs, mode="explore"|"mean"|"ua", lam=None) -> float32 actions in the action Box
 (lam, a number >= 0, is required by "ua" and ignored by the other modes),
-update(batch) -> dict of floats, q_values(obs, actions) -> (members, batch),
+update(batch) -> dict of detached 0-dim tensors (fetched by the caller once per episode), q_values(obs, actions) -> (members, batch),
 state_dict() / load_state_dict(sd).
 """
 from __future__ import annotations

@@ -63,6 +63,9 @@ FAMILY = {
         "noise_clip": _num(0.0),
     },
     "sunrise": {
+        # `policy_delay` (COMMON) is the actor/entropy-coefficient delay; the target critics'
+        # soft update has its own delay (Algorithm 1: actors every update, targets every 2nd)
+        "target_delay": _int(1),
         "ensemble_size": _int(2),
         "alpha_lr": _num(0.0, 1.0),
         "init_alpha": _num(0.0, lo_open=True),
@@ -310,6 +313,12 @@ class AgentBase:
         raise NotImplementedError
 
     def update(self, batch: dict) -> dict:
+        """One gradient update; returns {name: detached 0-dim float32 tensor on self.device}.
+
+        Nothing is copied to the host (no .item(), no float()): a training loop stacks the
+        values and fetches them once (e.g. per episode). Keys vary with the delays: actor_loss
+        and the other actor-step values only on the updates that step the actor.
+        """
         raise NotImplementedError
 
     @torch.no_grad()
@@ -330,12 +339,17 @@ def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) ->
         torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
-def make_adam(params, lr: float, device: torch.device) -> torch.optim.Adam:
+def make_adam(params, lr: float, device: torch.device, *, betas=(0.9, 0.999),
+              weight_decay: float | None = None) -> torch.optim.Optimizer:
+    """Adam (fused where the build allows), or AdamW with decoupled `weight_decay` when given."""
     params = list(params)
+    cls, extra = torch.optim.Adam, {}
+    if weight_decay is not None:
+        cls, extra = torch.optim.AdamW, {"weight_decay": weight_decay}
     try:
-        return torch.optim.Adam(params, lr=lr, fused=True)
+        return cls(params, lr=lr, betas=betas, fused=True, **extra)
     except (RuntimeError, TypeError):  # fused unsupported on this device/build
-        return torch.optim.Adam(params, lr=lr, foreach=True)
+        return cls(params, lr=lr, betas=betas, foreach=True, **extra)
 
 
 def set_requires_grad(module: torch.nn.Module, flag: bool) -> None:

@@ -12,11 +12,14 @@ One update, on a batch (s, a, r, s', terminated), actions in the tanh range:
   at (s', a'_i): PROTOCOL's reading of the paper; the authors' code took it at (s, a));
   y_i = r + gamma (1 - terminated) (Qbar_i(s', a'_i) - alpha_i l'_i);
   critic loss sum_i mean_b w_i (Q_i(s, a) - y_i)^2 (or Huber, delta 1).
-  Every `policy_delay` updates: actor loss sum_i mean_b (alpha_i log pi_i(a_i|s) - Q_i(s, a_i)),
-  a_i ~ pi_i(s) reparametrised (no critic weight gradients); entropy loss
-  sum_i mean_b -log alpha_i (log pi_i + target_entropy), target_entropy = -act_dim; then soft
-  updates of the target critics with `tau`. No bootstrap masks: every member trains on every
-  transition of the batch.
+  Every `policy_delay` updates (1 in the paper's Algorithm 1 and the authors' code: every
+  update): actor loss sum_i mean_b (alpha_i log pi_i(a_i|s) - Q_i(s, a_i)), a_i ~ pi_i(s)
+  reparametrised (no critic weight gradients); entropy loss
+  sum_i mean_b -log alpha_i (log pi_i + target_entropy), target_entropy = -act_dim, with Adam
+  betas (0.5, 0.999) as in the authors' code. Every `target_delay` updates (2: the paper's
+  "target delay"): soft update of the target critics with `tau`. No bootstrap masks: every
+  member trains on every transition of the batch.
+  `update` returns detached 0-dim tensors on the agent's device (no host synchronisation).
 Acting: explore = per observation, among the N actors' samples the one maximising
 Q_mean + ucb_eta Q_std over the N critics (UCB); mean = average of the actors' tanh-means;
 ua = among the actors' tanh-means the one maximising Q_mean - lam Q_std.
@@ -36,6 +39,7 @@ from .common import AgentBase, make_adam, set_requires_grad, soft_update
 
 LOG_2PI = math.log(2 * math.pi)
 LOG_2 = math.log(2.0)
+ALPHA_BETAS = (0.5, 0.999)  # the entropy coefficients' Adam betas in the authors' code
 
 
 def squashed_gaussian(out: torch.Tensor, log_std_bounds, noise: torch.Tensor | None):
@@ -76,7 +80,8 @@ class SunriseAgent(AgentBase):
                                     requires_grad=True)
         self.actor_opt = make_adam(self.actor.parameters(), hp["actor_lr"], self.device)
         self.critic_opt = make_adam(self.critic.parameters(), hp["critic_lr"], self.device)
-        self.alpha_opt = make_adam([self.log_alpha], hp["alpha_lr"], self.device)
+        self.alpha_opt = make_adam([self.log_alpha], hp["alpha_lr"], self.device,
+                                   betas=ALPHA_BETAS)
         self.target_entropy = -float(self.act_dim)
 
     def _parts(self):
@@ -142,9 +147,9 @@ class SunriseAgent(AgentBase):
         closs.backward()
         self.critic_opt.step()
         self.updates += 1
-        info = {"critic_loss": closs.item(), "q_mean": q.detach().mean().item(),
-                "q_std": q.detach().std(0, correction=0).mean().item(),
-                "bellman_weight": w.mean().item()}
+        qd = q.detach()
+        info = {"critic_loss": closs.detach(), "q_mean": qd.mean(),
+                "q_std": qd.std(0, correction=0).mean(), "bellman_weight": w.mean()}
         if self.updates % hp["policy_delay"] == 0:
             set_requires_grad(self.critic, False)
             try:
@@ -162,8 +167,9 @@ class SunriseAgent(AgentBase):
             self.alpha_opt.zero_grad(set_to_none=True)
             alpha_loss.backward()
             self.alpha_opt.step()
+            info.update(actor_loss=aloss.detach(), alpha_loss=alpha_loss.detach(),
+                        alpha=self.log_alpha.detach().exp().mean(),
+                        entropy=-logp.detach().mean())
+        if self.updates % hp["target_delay"] == 0:
             soft_update(self.critic_target, self.critic, hp["tau"])
-            info.update(actor_loss=aloss.item(), alpha_loss=alpha_loss.item(),
-                        alpha=self.log_alpha.detach().exp().mean().item(),
-                        entropy=-logp.detach().mean().item())
         return info

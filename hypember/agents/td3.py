@@ -7,10 +7,17 @@ One update, on a batch (s, a, r, s', terminated) with actions in the tanh range 
   critic: a' = clip(pi_targ(s') + clip(N(0, target_noise), -noise_clip, noise_clip), -1, 1),
           y = r + gamma (1 - terminated) min_j Qtarg_j(s', a'); loss sum_j mean (Q_j(s, a) - y)^2
           (or Huber, delta 1). Only `terminated` stops the bootstrap: time limits bootstrap.
+          With target_noise 0 (the paper's target and the authors' code: no smoothing) no noise
+          is drawn at all, so the agent's random stream is the same at every update.
   every `policy_delay` updates: actor loss -mean Q_1(s, pi(s)) (+ the L0 regulariser of a poly
-          actor, with gates sampled per batch sample), then soft updates of actor and critic
-          targets with `tau`. The actor step computes no critic weight gradients.
+          actor, with one gate mask sampled per batch and shared by its samples, as the
+          authors' L0Dense does), then soft updates of actor and critic targets with `tau`. The
+          actor step computes no critic weight gradients.
+A poly actor is optimised with AdamW (decoupled weight decay `actor.adamw_weight_decay`, on all
+its parameters, gates included: the authors' torch.optim.AdamW defaults lr 1e-3, decay 0.01);
+every other network with Adam.
 The twin critics are one 2-member ensemble (stacked parameters).
+`update` returns detached 0-dim tensors on the agent's device (no host synchronisation).
 Acting: explore = clip(pi(s) + N(0, explore_noise), -1, 1); mean = pi(s) (a poly actor uses its
 test-time gate for both); the result is rescaled to the action Box.
 """
@@ -39,9 +46,11 @@ class TD3Agent(AgentBase):
         self.critic_target = copy.deepcopy(self.critic)
         set_requires_grad(self.actor_target, False)
         set_requires_grad(self.critic_target, False)
-        self.actor_opt = make_adam(self.actor.parameters(), hp["actor_lr"], self.device)
-        self.critic_opt = make_adam(self.critic.parameters(), hp["critic_lr"], self.device)
         self.is_poly = hp["actor"]["type"] == "poly"
+        decay = hp["actor"]["adamw_weight_decay"] if self.is_poly else None
+        self.actor_opt = make_adam(self.actor.parameters(), hp["actor_lr"], self.device,
+                                   weight_decay=decay)
+        self.critic_opt = make_adam(self.critic.parameters(), hp["critic_lr"], self.device)
 
     def _parts(self):
         return {"actor": self.actor, "critic": self.critic, "actor_target": self.actor_target,
@@ -75,9 +84,10 @@ class TD3Agent(AgentBase):
         hp = self.hparams
         with self.autocast():
             na = self._pi(self.actor_target, nobs)
-            noise = (hp["target_noise"] * self.randn(*na.shape)).clamp(-hp["noise_clip"],
-                                                                       hp["noise_clip"])
-            na = (na + noise).clamp(-1.0, 1.0)
+            if hp["target_noise"] > 0:  # 0: no smoothing, and no draw from the generator
+                noise = (hp["target_noise"] * self.randn(*na.shape)).clamp(-hp["noise_clip"],
+                                                                           hp["noise_clip"])
+                na = (na + noise).clamp(-1.0, 1.0)
             tq = self.critic_target(nobs, na[None, None])[:, 0].float().min(0).values
         return rew + hp["gamma"] * (1.0 - term) * tq
 
@@ -92,7 +102,7 @@ class TD3Agent(AgentBase):
         closs.backward()
         self.critic_opt.step()
         self.updates += 1
-        info = {"critic_loss": closs.item(), "q_mean": q.detach().mean().item()}
+        info = {"critic_loss": closs.detach(), "q_mean": q.detach().mean()}
         if self.updates % hp["policy_delay"] == 0:
             set_requires_grad(self.critic, False)
             try:
@@ -102,8 +112,8 @@ class TD3Agent(AgentBase):
                 aloss = -q1.mean()
                 if self.is_poly:
                     reg = self.actor.regularization()
-                    info["l0"] = self.actor.expected_l0().item()
-                    info["l0_reg"] = reg.item()
+                    info["l0"] = self.actor.expected_l0().detach()
+                    info["l0_reg"] = reg.detach()
                     aloss = aloss + reg
                 self.actor_opt.zero_grad(set_to_none=True)
                 aloss.backward()
@@ -112,5 +122,5 @@ class TD3Agent(AgentBase):
                 set_requires_grad(self.critic, True)
             soft_update(self.actor_target, self.actor, hp["tau"])
             soft_update(self.critic_target, self.critic, hp["tau"])
-            info["actor_loss"] = aloss.item()
+            info["actor_loss"] = aloss.detach()
         return info

@@ -10,6 +10,8 @@ and names the offending key. A new network type is one entry in ACTORS/CRITICS a
 """
 from __future__ import annotations
 
+import math
+
 import torch
 
 from .hyper import HyperActor, HyperCritic, HyperNet
@@ -51,6 +53,9 @@ SPEC_KEYS = {
                     "a pair [lo, hi] with lo < 0 and hi > 1"),
         "l0_weight_decay": (lambda v: _is_num(v) and v >= 0, "a number >= 0"),
         "l0_penalty": (lambda v: _is_num(v) and v >= 0, "a number >= 0"),
+        # the actor's AdamW decoupled weight decay (the agent's optimiser reads it)
+        "adamw_weight_decay": (lambda v: _is_num(v) and math.isfinite(v) and v >= 0,
+                               "a number >= 0"),
     },
 }
 

@@ -2,19 +2,27 @@
 
 The hypernetwork maps the whole observation z = [s, mu] through a trunk
 
-    z -> w1 (Linear+ReLU) -> `blocks` residual blocks -> w2 (Linear+ReLU) -> blocks -> ...
+    z -> Linear(w1) -> `blocks` residual blocks -> Linear(w2) -> blocks -> ...
 
-(block: x + Linear(ReLU(Linear(ReLU(x))))) to an embedding e, and one head per generated layer
+(block: x + Linear(ReLU(Linear(ReLU(x))))) to an embedding e, as the authors' Meta_Embedding does:
+each stage's Linear output goes to the blocks as a pre-activation (the block's own first ReLU is
+its activation) and the embedding is the last block's output. With `blocks: 0` (only our smaller
+scales; the authors' trunk always has blocks) every trunk Linear is followed by a ReLU instead, so
+the trunk stays non-linear rather than collapsing into one affine map. Trunk weights (blocks
+included) U(+-1/(2 sqrt(fan_in))) as in the authors' init_layers, trunk biases as
+torch.nn.Linear (U(+-1/sqrt(fan_in))). One head per generated layer
 maps e to that layer's weight W (out*in), bias b (out) and scale s = 1 + Linear(e) (out). The
 generated network applies y = s * (W x) + b per sample, ReLU between generated layers; its input
 is z (plus the action for a critic). Head weights U(+-0.05) for every generated layer but the last
 (the paper/code: the first layer; middle layers, if any, are our choice), U(+-0.008) for the last,
-head biases zero. Trunk layers are initialised as torch.nn.Linear.
+head biases zero.
 
 All N members of an ensemble are one computation over stacked (N, ...) parameters; the generated
 layer is a batched matrix product over the N*B samples.
 """
 from __future__ import annotations
+
+import math
 
 import torch
 from torch import nn
@@ -25,11 +33,17 @@ HEAD_BOUND_FIRST = 0.05
 HEAD_BOUND_LAST = 0.008
 
 
+def _trunk_bound(fan_in: int) -> float:
+    """The authors' trunk weight init: U(+-1/(2 sqrt(fan_in)))."""
+    return 0.5 / math.sqrt(fan_in)
+
+
 class ResidualBlock(nn.Module):
     def __init__(self, n: int, width: int, *, generator=None):
         super().__init__()
-        self.fc1 = EnsembleLinear(n, width, width, generator=generator)
-        self.fc2 = EnsembleLinear(n, width, width, generator=generator)
+        # weights as the authors' trunk, biases torch.nn.Linear's default (bias_bound None)
+        self.fc1 = EnsembleLinear(n, width, width, generator=generator, bound=_trunk_bound(width))
+        self.fc2 = EnsembleLinear(n, width, width, generator=generator, bound=_trunk_bound(width))
 
     def forward(self, x, idx=None):
         return x + self.fc2(torch.relu(self.fc1(torch.relu(x), idx)), idx)
@@ -46,7 +60,8 @@ class HyperNet(nn.Module):
         layers = []
         width_in = z_dim
         for width in trunk:
-            stage = nn.ModuleList([EnsembleLinear(n, width_in, width, generator=generator)])
+            stage = nn.ModuleList([EnsembleLinear(n, width_in, width, generator=generator,
+                                                  bound=_trunk_bound(width_in))])
             stage.extend(ResidualBlock(n, width, generator=generator) for _ in range(blocks))
             layers.append(stage)
             width_in = width
@@ -65,7 +80,9 @@ class HyperNet(nn.Module):
     def embed(self, z: torch.Tensor, idx: slice | None = None) -> torch.Tensor:
         x = z
         for stage in self.trunk:
-            x = torch.relu(stage[0](x, idx))
+            x = stage[0](x, idx)
+            if len(stage) == 1:  # blocks: 0 (see the module docstring)
+                x = torch.relu(x)
             for block in stage[1:]:
                 x = block(x, idx)
         return x

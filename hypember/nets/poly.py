@@ -6,11 +6,16 @@ Z a hard-concrete gate per coefficient (one L0-gated linear head per action).
 
 Gate: log_alpha initialised to log(1 - drop_rate) - log(drop_rate) (constant, no jitter).
 Training: u ~ U(0, 1), s = sigmoid((log u - log(1 - u) + log_alpha) / temperature),
-s = s (hi - lo) + lo, gate = clamp(s, 0, 1), sampled independently per sample of the batch.
+s = s (hi - lo) + lo, gate = clamp(s, 0, 1): one mask per forward pass, shared by every sample
+of the batch (the authors' L0Dense with local_rep=False: `sample_weights`).
 Test time: gate = clamp(sigmoid(log_alpha) (hi - lo) + lo, 0, 1).
-Regulariser (Louizos' L0Dense formulation, without the 1/N dataset scaling):
-sum over gates of P(gate != 0) * (l0_penalty + 0.5 * l0_weight_decay * Xi^2), with
+Regulariser (the authors' L0Dense `_reg_w` with lamba 1, times their reg_coeff = l0_penalty,
+without the 1/N dataset scaling):
+l0_penalty * sum over gates of P(gate != 0) * (1 + 0.5 * l0_weight_decay * Xi^2), with
 P(gate != 0) = sigmoid(log_alpha - temperature * log(-lo / hi)); its sum is the expected L0.
+The L2 term is thus scaled by the penalty coefficient too, as in the authors' code.
+`adamw_weight_decay` is the decoupled weight decay of the actor's AdamW optimiser (read by the
+agent; the authors' torch.optim.AdamW default 0.01).
 """
 from __future__ import annotations
 
@@ -90,7 +95,8 @@ class PolyL0Actor(nn.Module):
     """Deterministic sparse polynomial policy, an "ensemble" of one: obs (B, n) -> (1, B, act_dim).
 
     Output is the pre-tanh action (the agent applies tanh). `forward(obs)` uses the test-time
-    gate; `forward(obs, sample=True, generator=g)` samples gates per batch sample (training).
+    gate; `forward(obs, sample=True, generator=g)` samples one gate mask for the whole batch
+    (training).
     """
 
     kind = "poly"
@@ -114,16 +120,16 @@ class PolyL0Actor(nn.Module):
                 generator: torch.Generator | None = None) -> torch.Tensor:
         phi = self.features(obs)
         if sample:
-            gates = self.gate.sample((obs.shape[0],), generator)  # (B, F, A)
-            out = torch.einsum("bf,bfa->ba", phi, gates * self.weight)
+            gates = self.gate.sample((), generator)  # (F, A), shared across the batch
         else:
-            out = phi @ (self.weight * self.gate.deterministic())
+            gates = self.gate.deterministic()
+        out = phi @ (self.weight * gates)
         return out.unsqueeze(0)
 
     def regularization(self) -> torch.Tensor:
-        """Expected L0 * l0_penalty + gate-weighted 0.5 * l0_weight_decay * Xi^2."""
+        """l0_penalty * (expected L0 + gate-weighted 0.5 * l0_weight_decay * Xi^2)."""
         p = self.gate.prob_nonzero()
-        return (p * (self.l0_penalty + 0.5 * self.l0_weight_decay * self.weight.pow(2))).sum()
+        return self.l0_penalty * (p * (1.0 + 0.5 * self.l0_weight_decay * self.weight.pow(2))).sum()
 
     def expected_l0(self) -> torch.Tensor:
         return self.gate.expected_l0()

@@ -3,7 +3,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: hypember experiment configuration
 type: object
 additionalProperties: false
-required: [scale, runtime, envs, training, agent_defaults, algorithms, robustness, cases, report, scales]
+required: [scale, runtime, envs, training, agent_defaults, algorithms, references, robustness, cases, report, scales]
 
 $defs:
   pos: {type: number, exclusiveMinimum: 0}
@@ -53,7 +53,8 @@ $defs:
             stretch: {$ref: "#/$defs/range"}
             l0_weight_decay: {$ref: "#/$defs/nonneg"}
             l0_penalty: {$ref: "#/$defs/nonneg"}
-          required: [degree, drop_rate, temperature, stretch, l0_weight_decay, l0_penalty]
+            adamw_weight_decay: {$ref: "#/$defs/nonneg"}   # the poly actor's AdamW decoupled decay
+          required: [degree, drop_rate, temperature, stretch, l0_weight_decay, l0_penalty, adamw_weight_decay]
           additionalProperties: false
   algorithm:
     type: object
@@ -67,7 +68,8 @@ $defs:
       critic_lr: {$ref: "#/$defs/lr"}
       gamma: {type: number, minimum: 0, maximum: 1}
       tau: {type: number, exclusiveMinimum: 0, maximum: 1}
-      policy_delay: {$ref: "#/$defs/posint"}
+      policy_delay: {$ref: "#/$defs/posint"}   # sunrise family: the actor/entropy-coefficient delay
+      target_delay: {$ref: "#/$defs/posint"}   # sunrise family: the target critics' soft-update delay
       explore_noise: {$ref: "#/$defs/nonneg"}
       target_noise: {$ref: "#/$defs/nonneg"}
       noise_clip: {$ref: "#/$defs/nonneg"}
@@ -79,8 +81,10 @@ $defs:
       bellman_temperature: {$ref: "#/$defs/nonneg"}     # 0: unweighted backups
     additionalProperties: false
     if: {properties: {family: {const: td3}}}
-    then: {required: [explore_noise, target_noise, noise_clip]}
-    else: {required: [ensemble_size, alpha_lr, init_alpha, log_std_bounds, ucb_eta, bellman_temperature]}
+    then:
+      required: [explore_noise, target_noise, noise_clip]
+      not: {required: [target_delay]}   # TD3: the targets follow the actor (policy_delay)
+    else: {required: [policy_delay, target_delay, ensemble_size, alpha_lr, init_alpha, log_std_bounds, ucb_eta, bellman_temperature]}
   case:
     type: object
     additionalProperties: false
@@ -120,7 +124,8 @@ properties:
   training:
     type: object
     additionalProperties: false
-    required: [seeds, episodes, warmup_episodes, updates_per_episode, batch_size, replay_size, checkpoint_every, log_every]
+    required: [seeds, episodes, warmup_episodes, updates_per_episode, batch_size, replay_size, checkpoint_every, log_every,
+               eval_every, eval_episodes, eval_seed]
     properties:
       seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true}
       episodes:
@@ -138,6 +143,13 @@ properties:
       replay_size: {$ref: "#/$defs/posint"}
       checkpoint_every: {$ref: "#/$defs/posint"}
       log_every: {$ref: "#/$defs/posint"}
+      eval_every:
+        type: object
+        additionalProperties: false
+        required: [ks, gyre]
+        properties: {ks: {$ref: "#/$defs/posint"}, gyre: {$ref: "#/$defs/posint"}}
+      eval_episodes: {$ref: "#/$defs/posint"}
+      eval_seed: {type: integer, minimum: 0}
   agent_defaults:
     type: object
     additionalProperties: false
@@ -151,6 +163,18 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/algo_name"}
     additionalProperties: {$ref: "#/$defs/algorithm"}
+  references:
+    type: object
+    additionalProperties: false
+    properties:
+      zero: {type: object, additionalProperties: false, properties: {ks: {const: {}}, gyre: {const: {}}}}
+      classical:
+        type: object
+        additionalProperties: false
+        required: [ks, gyre]
+        properties:
+          ks: {type: object, additionalProperties: false, required: [gain], properties: {gain: {$ref: "#/$defs/nonneg"}}}
+          gyre: {type: object, additionalProperties: false, properties: {}}
   robustness:
     type: object
     additionalProperties: false

@@ -1,28 +1,29 @@
-"""The numbers of REPRODUCTION.md, from a scale's cubes (nothing is trained or read from elsewhere).
+"""The numbers of REPRODUCTION.md, from a scale's cubes (nothing is trained or evaluated here).
 
     python workflow/scripts/reproduction.py [--scale quick] > /tmp/numbers.md
 
-Prints markdown: the training reward (Tables 1 and 3), the evaluation return at 0 % noise against
-zero action on the same evaluation episodes (and the gyre's success rate), the robustness at every
-level, and one line per claim of the paper. Intervals are 95 % bootstrap intervals of the mean
-over seeds (scipy; with 3 seeds they are wide and say so).
+Prints markdown: every agent at 0 % noise beside the reference controllers (zero action and
+classical control, evaluated by the same sweeps on the same episodes and noise), each seed against
+zero action, the evaluation curves against training CPU-seconds, the robustness at every level,
+and one line per claim of the paper. Intervals are 95 % percentile intervals of a stratified
+bootstrap over seeds and evaluation episodes (hypember.stats); differences between two
+selections or agents are taken episode by episode (the same episodes and noise draws) before the
+bootstrap. A verdict is "clear" only where the interval excludes zero. Numbers are rounded once,
+when printed.
 """
 from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 import numpy as np
 import xarray as xr
-from scipy.stats import bootstrap
 
 from hypember import config as hc
-from hypember.envs import make_vec
-from hypember.evaluate import sweep
-from hypember.figures import ENV_LABELS, in_order, label, training_reward
+from hypember.figures import ENV_LABELS, in_order, is_reference, label, training_reward
+from hypember.stats import iqm, stratified_bootstrap
 
-TABLE_ORDER = ("hyperl", "hypember", "sunrise", "polyl0_td3", "td3")  # the paper's tables
+TABLE_ORDER = ("hyperl", "hypember", "sunrise", "polyl0_td3", "td3", "zero", "classical")
 SCENARIOS = ("measurement", "misspecification", "combined")
 
 
@@ -34,37 +35,151 @@ def ordered(ds: xr.Dataset) -> xr.Dataset:
     return out
 
 
-def ci(per_seed: np.ndarray) -> tuple[float, float, float]:
-    """Mean over seeds and its 95 % bootstrap interval."""
-    per_seed = np.asarray(per_seed, dtype=float)
-    if per_seed.size < 2 or np.ptp(per_seed) == 0:
-        return per_seed.mean(), per_seed.mean(), per_seed.mean()
-    res = bootstrap((per_seed,), np.mean, confidence_level=0.95, n_resamples=9999,
-                    method="percentile", random_state=0)
-    return per_seed.mean(), res.confidence_interval.low, res.confidence_interval.high
+def fmt(values, digits: int = 1) -> str:
+    """Mean [95 % interval] of a (seed, episode) or per-seed array."""
+    m, lo, hi = stratified_bootstrap(values)
+    return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def fmt(per_seed) -> str:
-    m, lo, hi = ci(per_seed)
-    return f"{m:.1f} [{lo:.1f}, {hi:.1f}]"
+def verdict(values) -> str:
+    _, lo, hi = stratified_bootstrap(values)
+    return "clear" if lo > 0 or hi < 0 else "not resolved"
 
 
-class ZeroAction:
-    """The do-nothing baseline, evaluated like an agent."""
-    ensemble = False
+class Report:
+    def __init__(self, config: dict, train: xr.Dataset, rob: xr.Dataset):
+        self.config, self.train, self.rob = config, train, rob
+        self.agents = [a for a in rob["algo"].values if not is_reference(a)]
+        self.refs = [a for a in rob["algo"].values if is_reference(a)]
 
-    def __init__(self, act_dim: int):
-        self.act_dim = act_dim
+    def returns(self, env, scenario, algo, levels, selection=None, var="return") -> np.ndarray:
+        """(seed, episode) values of `algo` averaged over `levels` (a reference: its one seed)."""
+        sel = selection or hc.headline_selection(self.config, algo)
+        block = self.rob[var].sel(env=env, scenario=scenario, algo=algo, selection=sel)
+        block = block.sel(level=list(levels)).mean("level").transpose("seed", "episode").values
+        return block[:1] if is_reference(algo) else block
 
-    def act(self, obs, mode="mean", lam=0.0):
-        return np.zeros((len(obs), self.act_dim), dtype=np.float32)
+    def at_zero(self, env):
+        first = self.rob["scenario"].values[0]
+        return {a: self.returns(env, first, a, [0.0]) for a in self.rob["algo"].values}
 
+    def competence(self, env):
+        """Every agent at 0 % noise beside the references; each seed against zero action."""
+        at0 = self.at_zero(env)
+        zero, classical = (at0[r].mean() if r in at0 else np.nan for r in ("zero", "classical"))
+        r = self.train["return"].sel(env=env, algo=self.agents).dropna("episode", how="all")
+        per_seed, last = training_reward(r, self.config["report"]["training_reward_last"])
+        gyre = "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any())
+        print(f"### {ENV_LABELS.get(env, env)}: evaluation at 0 % noise\n")
+        print(f"Full-length evaluation episodes ({self.rob.sizes['episode']} per seed); training "
+              f"reward = mean of each seed's last {last} training episodes (shortened episodes).\n")
+        head = "| agent | eval return | median | IQM | over classical |"
+        head += " success |" if gyre else ""
+        head += " seeds beating zero | training reward |"
+        print(head + "\n|" + "---|" * (head.count("|") - 1))
+        for algo in self.rob["algo"].values:
+            x = at0[algo]
+            row = f"| {label(algo)} | {fmt(x)} | {np.nanmedian(x):.1f} | {iqm(x):.1f} | {x.mean() / classical:.2f}x |"
+            if gyre:
+                s = self.returns(env, self.rob["scenario"].values[0], algo, [0.0], var="success")
+                row += f" {100 * np.nanmean(s):.0f} % |"
+            if is_reference(algo):
+                row += " (reference) | |"
+            else:
+                seeds = np.nanmean(x, axis=1)
+                row += (f" {int((seeds > zero).sum())} / {seeds.size} (worst {seeds.min():.1f}) |"
+                        f" {fmt(per_seed.sel(algo=algo).values)} |")
+            print(row)
+        best = max(self.agents, key=lambda a: at0[a].mean())
+        print(f"\nBest agent: {label(best)}, {at0[best].mean():.1f} = {at0[best].mean() / classical:.2f} x "
+              f"classical ({classical:.1f}); zero action {zero:.1f}. \"Over classical\" is the ratio "
+              f"of the mean returns (1 = as good as classical, 2 = twice its cost).\n")
 
-def zero_action(config: dict, env: str) -> xr.Dataset:
-    job = hc.sweep_job(config, env, "td3", 0, "measurement")
-    act_dim = make_vec(env, 1, **job["env_kwargs"]).single_action_space.shape[0]
-    return sweep(ZeroAction(act_dim), env, job["env_kwargs"], scenario="measurement", levels=[0.0],
-                 selections=["mean"], episodes=job["episodes"], seed=job["eval_seed"])
+    def budget(self, env):
+        """Evaluation return against training CPU-seconds (one core per job), and the budget a
+        log-linear trend of the last half of the curve would need to reach 2 x classical."""
+        if "eval_return" not in self.train:
+            return
+        ev = self.train.sel(env=env)
+        classical = float(ev["eval_return"].sel(algo="classical", selection="mean").mean()) \
+            if "classical" in ev["algo"] else np.nan
+        target = 2 * classical
+        print(f"### {ENV_LABELS.get(env, env)}: evaluation curves against training CPU-seconds\n")
+        print(f"Mean over seeds of the evaluation return (selection as shown in the figures) on the "
+              f"{self.config['training']['eval_episodes']} training-evaluation episodes; classical "
+              f"earns {classical:.1f} on them, so 2 x classical is {target:.1f}. Spread: the std over "
+              f"seeds of the last point.\n")
+        print("| agent | CPU-s per point | return per point | last: mean (std over seeds) | "
+              "trend: CPU-s to reach 2 x classical |\n|---|---|---|---|---|")
+        for algo in self.agents:
+            sel = hc.headline_selection(self.config, algo)
+            ret = ev["eval_return"].sel(algo=algo, selection=sel).dropna("eval_point", how="all")
+            secs = ev["eval_train_wall_time"].sel(algo=algo).dropna("eval_point", how="all").mean("seed").values
+            curve = ret.mean("seed").values
+            half = max(2, len(curve) // 2)
+            slope, icpt = np.polyfit(np.log(secs[-half:]), curve[-half:], 1)
+            if curve[-1] >= target:
+                need = "reached"
+            elif slope <= 0:
+                need = "no upward trend"
+            elif (target - icpt) / slope > np.log(100 * secs[-1]):
+                need = "beyond 100 x this run"
+            else:
+                need = f"about {np.exp((target - icpt) / slope):,.0f} s"
+            print(f"| {label(algo)} | {' / '.join(f'{s:.0f}' for s in secs)} | "
+                  f"{' / '.join(f'{v:.0f}' for v in curve)} | {curve[-1]:.1f} "
+                  f"({float(ret.isel(eval_point=-1).std()):.1f}) | {need} |")
+        print()
+
+    def robustness(self):
+        headline = hc.ua_name(self.config["robustness"]["headline_lambda"])
+        print(f"### Robustness: mean return over seeds x episodes per level (HypEMBER with {headline}, "
+              "the others mean)\n")
+        for env in self.rob["env"].values:
+            for scenario in self.rob["scenario"].values:
+                levels = self.rob["level"].values
+                print(f"{env}, {scenario}:\n\n| agent | " + " | ".join(f"{100 * l:.0f} %" for l in levels) +
+                      " |\n|---|" + "---|" * len(levels))
+                for algo in self.rob["algo"].values:
+                    m = [np.nanmean(self.returns(env, scenario, algo, [l])) for l in levels]
+                    print(f"| {label(algo)} | " + " | ".join(f"{v:.1f}" for v in m) + " |")
+                print()
+
+    def claims(self):
+        levels = self.rob["level"].values
+        high, noisy, low = levels[levels >= 0.3 - 1e-9], levels[levels > 0], levels[levels <= 0.1 + 1e-9]
+        headline = hc.headline_selection(self.config, "hypember")
+        pct = lambda lv: ", ".join(f"{100 * l:.0f}" for l in lv)  # noqa: E731
+        print("### Claims\n")
+        for env in self.rob["env"].values:
+            for scenario in self.rob["scenario"].values:
+                ret = lambda a, lv, s=None: self.returns(env, scenario, a, lv, s)  # noqa: E731
+                if "classical" in self.refs:
+                    cl = ret("classical", noisy)
+                    parts = [f"{label(a)} {fmt(ret(a, noisy) - cl)} ({verdict(ret(a, noisy) - cl)})"
+                             for a in self.agents]
+                    print(f"- {env}, {scenario}: agent minus classical control, levels {pct(noisy)} %: "
+                          + "; ".join(parts))
+                drop = {a: ret(a, high) - ret(a, [0.0]) for a in self.agents}
+                order = sorted(self.agents, key=lambda a: np.nanmean(drop[a]), reverse=True)
+                print(f"- {env}, {scenario}: change from 0 % to {pct(high)} % (least degradation first): "
+                      + "; ".join(f"{label(a)} {fmt(drop[a])}" for a in order))
+                if {"hypember", "sunrise"} <= set(self.agents):
+                    d = ret("hypember", noisy) - ret("sunrise", noisy)
+                    print(f"- {env}, {scenario}: HypEMBER ({headline}) minus SUNRISE, levels {pct(noisy)} %: "
+                          f"{fmt(d)} ({verdict(d)})")
+                if "hypember" in self.agents:
+                    for sel in self.rob["selection"].values:
+                        if sel != "mean":
+                            d = ret("hypember", noisy, sel) - ret("hypember", noisy, "mean")
+                            print(f"- {env}, {scenario}: HypEMBER {sel} minus its mean action (paired: "
+                                  f"same seeds, episodes and noise), levels {pct(noisy)} %: {fmt(d)} ({verdict(d)})")
+            first = self.rob["scenario"].values[0]
+            lowmeans = {a: self.returns(env, first, a, low) for a in self.agents}
+            order = sorted(self.agents, key=lambda a: np.nanmean(lowmeans[a]), reverse=True)
+            print(f"- {env}, {first} {pct(low)} %: ranking " +
+                  "; ".join(f"{label(a)} {fmt(lowmeans[a])}" for a in order))
+        print()
 
 
 def main() -> None:
@@ -73,100 +188,18 @@ def main() -> None:
     scale = parser.parse_args().scale
     os.chdir(hc.project_root())
     config = hc.load(scale=scale)
-    headline = hc.ua_name(config["robustness"]["headline_lambda"])
     cubes = f"results/{scale}/cubes"
-    train = ordered(xr.open_dataset(f"{cubes}/training.nc"))
-    rob = ordered(xr.open_dataset(f"{cubes}/robustness.nc"))
-    print(f"Scale `{scale}`, cubes of git {rob.attrs.get('git_commit', '?')}; "
-          f"{train.sizes['seed']} seeds; 95 % bootstrap intervals over seeds.\n")
-
-    for env in train["env"].values:
-        r = train["return"].sel(env=env).dropna("episode", how="all")  # the envs' lengths differ
-        per_seed, last = training_reward(r, config["report"]["training_reward_last"])
-        ev = rob.sel(env=env, scenario=rob["scenario"].values[0], level=0.0)
-        zero = zero_action(config, env)["return"].values.mean()
-        print(f"### {env}: training reward (last {last} of {r.sizes['episode']} episodes) and "
-              f"evaluation at 0 % noise (full episodes; zero action earns {zero:.1f} on them)\n")
-        head = "| agent | training reward | eval return (selection) |"
-        if env == "gyre":
-            head += " success rate | seeds beating zero |"
-        else:
-            head += " seeds beating zero |"
-        print(head + "\n|" + "---|" * (head.count("|") - 1))
-        for algo in train["algo"].values:
-            sel = hc.headline_selection(config, algo)
-            ret = ev["return"].sel(algo=algo, selection=sel).mean("episode").values
-            row = f"| {label(algo)} | {fmt(per_seed.sel(algo=algo).values)} | {fmt(ret)} ({sel}) |"
-            if env == "gyre":
-                succ = ev["success"].sel(algo=algo, selection=sel).mean("episode").values
-                row += f" {100 * succ.mean():.0f} % (seeds {', '.join(f'{100 * s:.0f}' for s in succ)}) |"
-            row += f" {int((ret > zero).sum())} / {ret.size} |"
-            print(row)
-        print()
-
-    print("### Robustness: mean evaluation return over seeds per level (HypEMBER with "
-          f"{headline}, the others mean)\n")
+    train = ordered(xr.load_dataset(f"{cubes}/training.nc", engine="h5netcdf"))
+    rob = ordered(xr.load_dataset(f"{cubes}/robustness.nc", engine="h5netcdf"))
+    print(f"Scale `{scale}`, cubes of git {rob.attrs.get('git_commit', '?')} on "
+          f"{rob.attrs.get('cpu_model', '?')}; {train.sizes['seed']} seeds; 95 % stratified bootstrap "
+          "intervals over seeds and episodes.\n")
+    report = Report(config, train, rob)
     for env in rob["env"].values:
-        for scenario in rob["scenario"].values:
-            block = rob.sel(env=env, scenario=scenario)
-            levels = block["level"].values
-            print(f"{env}, {scenario}:\n\n| agent | " + " | ".join(f"{100 * l:.0f} %" for l in levels) +
-                  " |\n|---|" + "---|" * len(levels))
-            for algo in block["algo"].values:
-                sel = hc.headline_selection(config, algo)
-                m = block["return"].sel(algo=algo, selection=sel).mean(["episode", "seed"]).values
-                print(f"| {label(algo)} | " + " | ".join(f"{v:.1f}" for v in m) + " |")
-            if "hypember" in block["algo"].values:
-                h = block["return"].sel(algo="hypember")
-                for s in h["selection"].values:
-                    if s != headline:
-                        m = h.sel(selection=s).mean(["episode", "seed"]).values
-                        print(f"| HypEMBER {s} | " + " | ".join(f"{v:.1f}" for v in m) + " |")
-            print()
-
-    print("### Claims\n")
-    claims(rob, config)
-
-
-def per_seed_return(rob, env, scenario, algo, levels, selection):
-    block = rob["return"].sel(env=env, scenario=scenario, algo=algo, selection=selection)
-    return block.sel(level=levels).mean(["episode", "level"]).values
-
-
-def claims(rob: xr.Dataset, config: dict) -> None:
-    headline = hc.headline_selection(config, "hypember")
-    levels = rob["level"].values
-    high = levels[levels >= 0.3 - 1e-9]
-    low = levels[levels <= 0.1 + 1e-9]
-    for env in rob["env"].values:
-        algos = list(rob["algo"].values)
-        for scenario in rob["scenario"].values:
-            drop = {}
-            for algo in algos:
-                sel = hc.headline_selection(config, algo)
-                at0 = per_seed_return(rob, env, scenario, algo, [0.0], sel)
-                hi = per_seed_return(rob, env, scenario, algo, high, sel)
-                drop[algo] = hi - at0
-            order = sorted(algos, key=lambda a: drop[a].mean(), reverse=True)
-            print(f"- {env}, {scenario}: change of the return from 0 % to 30-40 % noise (least "
-                  "degradation first): " + "; ".join(f"{label(a)} {fmt(drop[a])}" for a in order))
-        for scenario in rob["scenario"].values:
-            for lv in (high, levels[levels > 0]):
-                h = per_seed_return(rob, env, scenario, "hypember", lv, headline)
-                s = per_seed_return(rob, env, scenario, "sunrise", lv, "mean")
-                print(f"- {env}, {scenario}, levels {', '.join(f'{100 * l:.0f}' for l in lv)} %: "
-                      f"HypEMBER ({headline}) minus SUNRISE {fmt(h - s)}")
-        for scenario in rob["scenario"].values:
-            ua = per_seed_return(rob, env, scenario, "hypember", levels[levels > 0], headline)
-            mean = per_seed_return(rob, env, scenario, "hypember", levels[levels > 0], "mean")
-            print(f"- {env}, {scenario}: HypEMBER {headline} minus HypEMBER mean (levels > 0) "
-                  f"{fmt(ua - mean)}")
-        lowmeans = {a: per_seed_return(rob, env, "measurement", a, low, hc.headline_selection(config, a))
-                    for a in algos}
-        order = sorted(algos, key=lambda a: lowmeans[a].mean(), reverse=True)
-        print(f"- {env}, measurement 0-10 %: ranking " +
-              "; ".join(f"{label(a)} {fmt(lowmeans[a])}" for a in order))
-    sys.stdout.flush()
+        report.competence(env)
+        report.budget(env)
+    report.robustness()
+    report.claims()
 
 
 if __name__ == "__main__":
