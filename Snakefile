@@ -9,6 +9,7 @@ from pathlib import Path
 from hypember import config as hc
 
 configfile: "config.yaml"
+report: "workflow/report/workflow.rst"  # snakemake --report report.html
 
 # Validate the whole config and the chosen scale before any job is scheduled. The snakemakes a
 # job starts itself (a run: rule; on a cluster the job step and its task) skip the checks, which

@@ -6,6 +6,7 @@ these tests run before the notebooks are validated (pytest's testpaths order: te
 import copy
 import json
 import os
+import re
 import shutil
 
 import pytest
@@ -107,6 +108,20 @@ def test_smoke_pipeline_builds_every_cube_figure_and_table(smoke):
         assert (smoke / "tables" / name).stat().st_size > 0, name
     assert not list(smoke.rglob("*.tmp*")), "a temporary file was left behind"
     assert not list((smoke / "checkpoints").rglob("*.pt")), "finished runs must drop their checkpoints"
+
+
+def test_the_report_lists_every_figure_and_table(smoke, tmp_path):
+    """`snakemake --report` (README): every figure and table the smoke run wrote is a result of
+    the self-contained HTML page, with its caption."""
+    report = tmp_path / "report.html"
+    snakemake("--report", str(report), "--config", "scale=smoke")
+    html = report.read_text()
+    files = sorted((smoke / "figures").glob("*.png")) + sorted((smoke / "tables").glob("*"))
+    assert len(files) > 20
+    missing = [f.name for f in files if not re.search(rf'"filename":\s*"{re.escape(f.name)}"', html)]
+    assert not missing, f"not in the report: {missing}"
+    assert "stratified bootstrap" in html  # a caption (workflow/report/robustness.rst)
+    assert "hypember regenerates every table and figure" in html  # the workflow description
 
 
 def rerun_counts(tmp_path, change):

@@ -3,6 +3,12 @@ FIG = f"{R}/figures"
 TAB = f"{R}/tables"
 CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
 ENSEMBLES = [a for a in ALGOS if CFG["algorithms"][a]["family"] == "sunrise"]
+# `snakemake --report report.html`: every figure and table is marked with report(), a caption
+# from workflow/report/ (a caption's path is relative to this file), the paper item it reproduces
+# as the category and the environment as the subcategory.
+ENV_TITLES = {"ks": "Kuramoto-Sivashinsky", "gyre": "double gyre"}
+BOTH = "both environments"
+CAPTION = "../report/{}.rst"
 
 
 def figure_parameters(**values):
@@ -16,8 +22,13 @@ rule fig_training:
         notebook=ancient("notebooks/fig_training.ipynb"),
         training=CUBES["training"],
     output:
-        expand(f"{FIG}/training_{{env}}.png", env=ENVS),
-        expand(f"{TAB}/training_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
+        [report(f"{FIG}/training_{env}.png", caption=CAPTION.format("training"),
+                category="1. Training curves (Tables 1, 3)", subcategory=ENV_TITLES.get(env, env))
+         for env in ENVS],
+        [report(expand(f"{TAB}/training_{env}.{{ext}}", ext=["csv", "md"]),
+                caption=CAPTION.format("training_table"), category="1. Training curves (Tables 1, 3)",
+                subcategory=ENV_TITLES.get(env, env))
+         for env in ENVS],
     log:
         notebook=f"{R}/notebooks/fig_training.ipynb",
         text=f"{R}/logs/figures/fig_training.log",
@@ -36,10 +47,17 @@ rule fig_robustness:
         notebook=ancient("notebooks/fig_robustness.ipynb"),
         robustness=CUBES["robustness"],
     output:
-        expand(f"{FIG}/robustness_{{env}}_{{scenario}}.png", env=ENVS, scenario=SCENARIOS),
-        expand(f"{FIG}/lambda_ablation_{{env}}.png", env=ENVS) if ENSEMBLES else [],
-        f"{TAB}/robustness.csv",
-        f"{TAB}/lambda_ablation.csv" if ENSEMBLES else [],
+        [report(expand(f"{FIG}/robustness_{env}_{{scenario}}.png", scenario=SCENARIOS),
+                caption=CAPTION.format("robustness"), category="2. Robustness (Figs. 3-5, 10-12)",
+                subcategory=ENV_TITLES.get(env, env))
+         for env in ENVS],
+        [report(f"{FIG}/lambda_ablation_{env}.png", caption=CAPTION.format("lambda_ablation"),
+                category="5. Lambda ablation (Appendix D)", subcategory=ENV_TITLES.get(env, env))
+         for env in ENVS] if ENSEMBLES else [],
+        report(f"{TAB}/robustness.csv", caption=CAPTION.format("robustness_table"),
+               category="2. Robustness (Figs. 3-5, 10-12)", subcategory=BOTH),
+        report(f"{TAB}/lambda_ablation.csv", caption=CAPTION.format("lambda_ablation_table"),
+               category="5. Lambda ablation (Appendix D)", subcategory=BOTH) if ENSEMBLES else [],
     log:
         notebook=f"{R}/notebooks/fig_robustness.ipynb",
         text=f"{R}/logs/figures/fig_robustness.log",
@@ -58,10 +76,16 @@ rule fig_cases:
         cases_ks=CUBES["cases_ks"],
         cases_gyre=CUBES["cases_gyre"],
     output:
-        expand(f"{FIG}/ks_case_{{algo}}.png", algo=CASE_ALGOS["ks"]),
-        f"{FIG}/gyre_cases.png",
-        expand(f"{FIG}/{{env}}_q.png", env=ENVS) if "hypember" in ALGOS else [],
-        expand(f"{TAB}/cases_{{env}}.{{ext}}", env=ENVS, ext=["csv", "md"]),
+        report(expand(f"{FIG}/ks_case_{{algo}}.png", algo=CASE_ALGOS["ks"]), caption=CAPTION.format("ks_case"),
+               category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES["ks"]),
+        report(f"{FIG}/gyre_cases.png", caption=CAPTION.format("gyre_cases"),
+               category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES["gyre"]),
+        [report(f"{FIG}/{env}_q.png", caption=CAPTION.format("q_map"), category="4. Ensemble Q (Figs. 9, 14)",
+                subcategory=ENV_TITLES.get(env, env))
+         for env in ENVS] if "hypember" in ALGOS else [],
+        [report(expand(f"{TAB}/cases_{env}.{{ext}}", ext=["csv", "md"]), caption=CAPTION.format("cases_table"),
+                category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES.get(env, env))
+         for env in ENVS],
     log:
         notebook=f"{R}/notebooks/fig_cases.ipynb",
         text=f"{R}/logs/figures/fig_cases.log",
@@ -80,8 +104,8 @@ rule hyperparameters:
         notebook=ancient("notebooks/hyperparameters.ipynb"),
         training=CUBES["training"],  # not read: the table is redone with the results it describes
     output:
-        f"{TAB}/hyperparameters.md",
-        f"{TAB}/hyperparameters.csv",
+        report([f"{TAB}/hyperparameters.md", f"{TAB}/hyperparameters.csv"], caption=CAPTION.format("hyperparameters"),
+               category="6. Hyperparameters (Appendix C)", subcategory="all agents"),
     log:
         notebook=f"{R}/notebooks/hyperparameters.ipynb",
         text=f"{R}/logs/figures/hyperparameters.log",

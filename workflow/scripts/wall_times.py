@@ -38,6 +38,13 @@ def main() -> None:
         total += sum(s)
         print(f"| {rule} | {len(s)} | {sum(s):.0f} | {sum(s) / len(s):.0f} | {max(s):.0f} |")
     print(f"| all | {sum(map(len, seconds.values()))} | {total:.0f} | | |")
+    cube = Path("results") / scale / "cubes" / "training.nc"
+    if cube.exists():  # the evaluation during training, inside the train jobs' time
+        import xarray as xr
+
+        spent = float(xr.load_dataset(cube, engine="h5netcdf")["eval_wall_time"].sum())
+        print(f"\nEvaluation during training: {spent:.0f} s of the train jobs' time, "
+              f"{100 * spent / total:.1f} % of all job time.")
 
 
 if __name__ == "__main__":
