@@ -221,6 +221,17 @@ def _label_dims(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
+def _split_labels(ds: xr.Dataset) -> list[xr.Dataset]:
+    """One dataset per combination of identity labels: a file that stands for several seeds (a
+    reference controller's one evaluation) becomes one block per seed, so the blocks tile the
+    cube's hypercube like the agents' single-seed files."""
+    blocks = [ds]
+    for key in IDENTITY:
+        blocks = [b.isel({key: [i]}) for b in blocks for i in range(b.sizes.get(key, 1))] \
+            if ds.sizes.get(key, 1) > 1 else blocks
+    return blocks
+
+
 def merge(paths) -> xr.Dataset:
     """Combine per-run files into one cube over their identity labels.
 
@@ -228,7 +239,7 @@ def merge(paths) -> xr.Dataset:
     `combine_by_coords` concatenates only along the identity dimensions: runs of different lengths
     or TD3 agents that only have the `mean` selection become NaN where they have no entry.
     """
-    dsets = [_label_dims(read(p)) for p in paths]
+    dsets = [one for p in paths for one in _split_labels(_label_dims(read(p)))]
     if not dsets:
         raise ValueError("merge: no files given")
     dims = set().union(*(d.dims for d in dsets))

@@ -125,7 +125,7 @@ def short(value: float) -> str:
 def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06):
     """(low, high, off): y-limits spanning the references and the agents on scale, and the names
     of the agents off it (stats.off_scale on the median of each agent's mean curve). The agents'
-    mean values set the span through their 1-99 % quantiles, widened by up to `band_room` of it to
+    mean values set the span through their 1-99 % quantiles (see _robust_range), widened by up to `band_room` of it to
     their extremes (an episode-wise curve's early spikes are cut at the axis, a curve over a few
     levels keeps all its points); their bands may widen it by as much again (a band beyond is cut:
     a failed seed inside an interval must not set the scale either)."""
@@ -155,8 +155,11 @@ def _finite(arrays) -> np.ndarray:
     return values[np.isfinite(values)]
 
 
-def _robust_range(values, room: float, q: float = 0.01) -> tuple[float, float]:
-    """The 1-99 % quantile range of `values`, widened by up to `room` of it to their extremes."""
+def _robust_range(values, room: float) -> tuple[float, float]:
+    """The 1-99 % quantile range of `values` (at least one and a half points cut from each end, so
+    that among a few dozen points one catastrophic evaluation does not set the scale), widened by
+    up to `room` of it to their extremes."""
+    q = max(0.01, 1.5 / values.size)
     low, high = np.quantile(values, [q, 1 - q])
     span = high - low if high > low else max(abs(high), 1.0)
     return max(values.min(), low - room * span), min(values.max(), high + room * span)

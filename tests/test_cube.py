@@ -109,6 +109,19 @@ def test_merge_robustness_cube(tmp_path):
     assert "algo" not in merged.attrs and merged.attrs["Conventions"] == "CF-1.8"
 
 
+def test_a_file_that_stands_for_every_seed_merges_with_single_seed_files(tmp_path):
+    """A reference controller's sweep is one evaluation broadcast over the training seeds."""
+    paths = [cube.write(sweep_result("gyre", "td3", seed, "measurement", ["mean"]), tmp_path / f"td3_{seed}.nc")
+             for seed in (0, 1, 2)]
+    ref = sweep_result("gyre", "zero", 0, "measurement", ["mean"])
+    del ref.attrs["seed"]
+    ref = ref.expand_dims(seed=[0, 1, 2])
+    paths.append(cube.write(ref, tmp_path / "zero.nc"))
+    merged = cube.merge(paths)
+    assert list(merged["seed"].values) == [0, 1, 2] and set(merged["algo"].values) == {"td3", "zero"}
+    np.testing.assert_array_equal(merged["return"].sel(algo="zero").values, ref["return"].values[None, :, None])
+
+
 def test_paper_order_puts_a_users_own_agent_last_and_keeps_its_name():
     from hypember.figures import in_order, label
 

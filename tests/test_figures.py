@@ -70,3 +70,12 @@ def test_an_early_spike_of_an_episode_curve_is_cut_at_the_axis():
     episodes[0].mean[5] = -2000.0  # one bad exploration episode
     low, high, off = figures.axis_limits(episodes)
     assert off == [] and -2000 < low < min(np.delete(episodes[0].mean, 5).min(), episodes[1].mean.min())
+
+
+def test_one_catastrophic_evaluation_point_does_not_set_the_scale():
+    x = np.arange(6.0)
+    curves = [figures.Curve(n, x, np.array([-300.0, -150, -120, -110, -100, -95]) + i) for i, n in enumerate("abcde")]
+    curves[0].mean[0] = -13000.0  # an early policy that flew off the domain
+    curves.append(figures.Curve("zero", None, np.array([-466.0]), reference="zero"))
+    low, high, off = figures.axis_limits(curves)
+    assert off == [] and -13000 < low < -466  # cut and marked; the reference stays on the axis

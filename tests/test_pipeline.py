@@ -85,9 +85,14 @@ def smoke(local_smoke):
 
 def test_smoke_pipeline_builds_every_cube_figure_and_table(smoke):
     training = xr.load_dataset(smoke / "cubes" / "training.nc", engine="h5netcdf")
-    assert set(training["algo"].values) == {"td3", "hyperl", "polyl0_td3", "sunrise", "hypember"}
+    agents = ["td3", "hyperl", "polyl0_td3", "sunrise", "hypember"]
+    assert set(training["algo"].values) == {*agents, "zero", "classical"}
     assert set(training["env"].values) == {"ks", "gyre"}
-    assert training["return"].notnull().all()
+    assert training["return"].sel(algo=agents).notnull().all()
+    # evaluation curves: every trained run at every evaluation point; the references' one line
+    assert training["eval_return"].sel(algo=agents, selection="mean").notnull().all()
+    assert training["eval_return"].sel(algo=["zero", "classical"], selection="mean", eval_point=0).notnull().all()
+    assert training["eval_updates"].sel(algo=agents).notnull().all()
     robustness = xr.load_dataset(smoke / "cubes" / "robustness.nc", engine="h5netcdf")
     for dim in ("env", "algo", "seed", "scenario", "level", "selection", "episode"):
         assert dim in robustness.dims
@@ -100,6 +105,18 @@ def test_smoke_pipeline_builds_every_cube_figure_and_table(smoke):
     assert td3.sel(selection="mean").notnull().all()
     assert td3.sel(selection="ua_0.25").isnull().all()
     assert robustness["return"].sel(algo="hypember").notnull().all()
+    # the reference controllers at every scenario, level and seed, with the mean selection only
+    refs = robustness["return"].sel(algo=["zero", "classical"])
+    assert refs.sel(selection="mean").notnull().all() and refs.sel(selection="ua_0.25").isnull().all()
+    # ... and in every figure's data: the tables the figures are drawn from
+    import pandas as pd
+
+    table = pd.read_csv(smoke / "tables" / "robustness.csv")
+    assert {"zero action", "classical"} <= set(table["agent"])
+    for env in ("ks", "gyre"):
+        assert {"zero action", "classical"} <= set(pd.read_csv(smoke / "tables" / f"cases_{env}.csv").columns)
+        cases = xr.load_dataset(smoke / "cubes" / f"cases_{env}.nc", engine="h5netcdf")
+        assert {"zero", "classical"} <= set(cases["algo"].values)
     for name in ("training_ks.png", "robustness_gyre_combined.png", "ks_case_hypember.png",
                  "gyre_cases.png", "gyre_q.png", "ks_q.png", "lambda_ablation_ks.png"):
         assert (smoke / "figures" / name).stat().st_size > 1000, name

@@ -89,3 +89,15 @@ def test_resume_reproduces_the_evaluation_curve(tmp_path):
     same_log(full, resumed)
     with pytest.raises(train.CheckpointError, match="evaluation"):  # another evaluation: another run
         train.run(*build(), **RUN, checkpoint=ckpt, progress=False, evaluator=evaluator(), eval_every=3)
+
+
+def test_a_reference_sweep_stands_for_every_seed(tmp_path):
+    from hypember import config as hc
+    from hypember import jobs
+
+    config = hc.load(scale="smoke")
+    job = hc.sweep_job(config, "gyre", "classical", [0, 1, 2], "measurement")
+    ds = jobs.sweep(job, None, tmp_path / "sweep.nc")
+    assert list(ds["seed"].values) == [0, 1, 2] and list(ds["selection"].values) == ["mean"]
+    assert (ds["return"].diff("seed") == 0).all()  # one evaluation, broadcast
+    assert float(ds["success"].sel(level=0.0).mean()) == 1.0  # straight for the target: arrives
