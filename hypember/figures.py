@@ -125,7 +125,7 @@ def short(value: float) -> str:
 def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06):
     """(low, high, off): y-limits spanning the references and the agents on scale, and the names
     of the agents off it (stats.off_scale on the median of each agent's mean curve). The agents'
-    mean values set the span through their 1-99 % quantiles (see _robust_range), widened by up to `band_room` of it to
+    mean values set the span through their central range (_robust_range), widened by up to `band_room` of it to
     their extremes (an episode-wise curve's early spikes are cut at the axis, a curve over a few
     levels keeps all its points); their bands may widen it by as much again (a band beyond is cut:
     a failed seed inside an interval must not set the scale either)."""
@@ -155,12 +155,14 @@ def _finite(arrays) -> np.ndarray:
     return values[np.isfinite(values)]
 
 
-def _robust_range(values, room: float) -> tuple[float, float]:
-    """The 1-99 % quantile range of `values` (at least one and a half points cut from each end, so
-    that among a few dozen points one catastrophic evaluation does not set the scale), widened by
-    up to `room` of it to their extremes."""
-    q = max(0.01, 1.5 / values.size)
-    low, high = np.quantile(values, [q, 1 - q])
+def _robust_range(values, room: float, fence: float = 3.0) -> tuple[float, float]:
+    """The agents' central range: Tukey's outer fences (`fence` interquartile ranges beyond the
+    quartiles) clipped to the values' extremes, widened by up to `room` of it to them. A few
+    catastrophic points (a seed that flew off the domain at two noise levels, a first evaluation
+    of an untrained policy) lie beyond the fences whatever their number."""
+    q1, q3 = np.quantile(values, [0.25, 0.75])
+    iqr = q3 - q1 if q3 > q1 else max(abs(q3), 1.0) * 0.1
+    low, high = max(values.min(), q1 - fence * iqr), min(values.max(), q3 + fence * iqr)
     span = high - low if high > low else max(abs(high), 1.0)
     return max(values.min(), low - room * span), min(values.max(), high + room * span)
 

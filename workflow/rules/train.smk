@@ -41,12 +41,13 @@ rule eval_reference:
     output:
         REFERENCE_EVAL,
     params:
-        job=lambda w: hc.reference_eval_job(CFG, w.env, w.ref),
+        # as sorted YAML, like the notebooks' parameters: a dict's key order is no change
+        job=lambda w: parameters(job=hc.reference_eval_job(CFG, w.env, w.ref)),
     threads: 1
     run:
         from hypember import jobs
 
-        jobs.reference_eval(params.job, output[0])
+        jobs.reference_eval(yaml.safe_load(params.job)["job"], output[0])
 
 
 rule merge_training:
