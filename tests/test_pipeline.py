@@ -170,6 +170,7 @@ def test_one_learning_rate_reruns_only_that_algorithm(smoke, tmp_path):
 def test_a_noise_level_reruns_only_sweeps_and_their_figures(smoke, tmp_path):
     counts = rerun_counts(tmp_path, lambda c: c["scales"]["smoke"]["robustness"].update(levels=[0.0, 0.3]))
     assert counts.pop("sweep") == 5 * 2 * SMOKE_SCENARIOS
+    assert counts.pop("sweep_reference") == 2 * 2 * SMOKE_SCENARIOS  # zero, classical x envs
     assert set(counts) <= {"merge_robustness", "fig_robustness", "all"}
 
 
