@@ -211,7 +211,7 @@ def _episode_mean(values) -> float:
     """Mean of an episode's update losses (0-dim tensors or floats), fetched in one host sync."""
     if not values:
         return np.nan
-    return float(torch.stack([torch.as_tensor(v, dtype=torch.float32) for v in values]).float().mean())
+    return float(torch.stack([torch.as_tensor(v, dtype=torch.float32) for v in values]).mean())
 
 
 def _evals_dataset(evals, selections) -> xr.Dataset:
