@@ -1,17 +1,18 @@
 """Agent update / action-selection benchmark (not run in CI).
 
-    python benchmarks/bench_agents.py [--quick-only] [--threads 1] [--batch 256] [--json out.json]
+    python benchmarks/bench_agents.py [--quick-only] [--threads 1] [--naive] [--json out.json]
 
-Prints, for every agent at the quick and the paper network sizes (config.yaml's algorithms, the
-quick scale's overrides deep-merged in), with KS dimensions (obs 9, act 8) and batch 256:
-updates per second (fp32 and bf16 autocast), the GEMM FLOPs of one update (counted with
-torch.utils.flop_counter.FlopCounterMode, averaged over a cycle of the actor and target delays), the achieved
-fraction of the float32 GEMM throughput measured in the same run with the same thread count, the
-speed-up over a naive per-member Python loop (separate nn.Linear / HyperNet(n=1) modules and one
-fused Adam per member, the same algorithm), the ceiling of that speed-up (the naive time over the
-time of this update's GEMM FLOPs at 100 % of the measured GEMM throughput: no implementation of the
-same update in the same precision can beat the naive loop by more) and the latency of act() for
-one observation.
+Prints the CPU (model, torch's capability, whether it has bf16 matrix units: `amx_bf16`) and the
+GEMM peaks (1024^3, fp32 and bf16, measured in the same run with the same thread count). Then, for
+every agent at the quick and the paper network sizes (config.yaml's algorithms, the quick scale's
+overrides deep-merged in), with KS dimensions (obs 9, act 8) and batch 256:
+- the GEMM FLOPs of one update (torch.utils.flop_counter, averaged over a cycle of the delays);
+- updates per second in fp32 and its fraction of the fp32 GEMM peak;
+- updates per second in bf16 (`runtime.precision: bf16`, autocast), its fraction of the bf16
+  GEMM peak and its speed-up over fp32 (`bf16_speedup`);
+- with --naive, the fp32 speed-up over a per-member Python loop (separate modules and optimisers);
+- the latency of act() for one observation.
+It ends with the goals of issue 14 (met or not). --json writes every row and the machine.
 """
 from __future__ import annotations
 
@@ -36,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 
 from hypember import agents  # noqa: E402
 from hypember import config as hc  # noqa: E402
+from hypember import cube  # noqa: E402
 from hypember.agents import select  # noqa: E402
 from hypember.agents.sunrise import squashed_gaussian  # noqa: E402
 from hypember.nets import HyperNet, PolyL0Actor  # noqa: E402
@@ -281,6 +283,12 @@ def act_latency(agent, mode: str, lam: float | None = None, n: int = 100) -> flo
     return statistics.median(times)
 
 
+# the goals of issue 14, checked on every run: (scale, agents, ratio, at least)
+GOALS = [("quick", agents.SUNRISE_NAMES, "bf16_speedup", 2.0),
+         ("paper", agents.SUNRISE_NAMES, "bf16_speedup", 4.0),
+         ("paper", agents.SUNRISE_NAMES, "bf16_gemm_fraction", 0.6)]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick-only", action="store_true")
@@ -288,7 +296,7 @@ def main(argv=None) -> int:
     ap.add_argument("--batch", type=int, default=256)
     ap.add_argument("--budget", type=float, default=1.5, help="seconds per timing")
     ap.add_argument("--agents", default=",".join(agents.NAMES))
-    ap.add_argument("--no-naive", action="store_true")
+    ap.add_argument("--naive", action="store_true", help="also time the per-member Python loop")
     ap.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
                     help="cpu: process CPU time (robust on a shared machine); wall: wall time")
     ap.add_argument("--json", type=Path)
@@ -301,60 +309,78 @@ def main(argv=None) -> int:
     act_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
     names = args.agents.split(",")
 
+    units = cube.cpu_matrix_units()
     g1, g2 = gemm_gflops(1), gemm_gflops(2)
-    gb1 = gemm_gflops(1, torch.bfloat16)
+    gb = {1: gemm_gflops(1, torch.bfloat16), 2: gemm_gflops(2, torch.bfloat16)}
     gemm = {1: g1, 2: g2}.get(args.threads, g2)
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads available; "
-          f"GEMM 1024^3 float32: {g1:.0f} GFLOP/s (1 thread), {g2:.0f} GFLOP/s (2 threads); "
-          f"bfloat16 {gb1:.0f} GFLOP/s (1 thread)")
+    gemm_bf16 = gb.get(args.threads, gb[2])
+    print(f"CPU: {cube.cpu_model()}; torch capability {torch.backends.cpu.get_cpu_capability()}; "
+          f"bf16 matrix units: {units}")
+    print(f"torch {torch.__version__}; GEMM 1024^3 float32 {g1:.0f} GFLOP/s (1 thread), {g2:.0f} "
+          f"(2 threads); bfloat16 {gb[1]:.0f} (1 thread), {gb[2]:.0f} (2 threads)")
+    if units == "none":
+        print("no bf16 matrix units: bf16 runs on vector units here, and the matrix-unit goals are "
+              "not measured by this run")
     print(f"agents run with {args.threads} thread(s), batch {args.batch}, clock {args.clock}; "
-          f"fractions are of {gemm:.0f} GFLOP/s\n")
+          f"GEMM fractions are of {gemm:.0f} (fp32) and {gemm_bf16:.0f} (bf16) GFLOP/s\n")
     torch.set_num_threads(args.threads)
     batch = make_batch(args.batch)
     rows = []
     scales = ["quick"] if args.quick_only else ["quick", "paper"]
-    header = (f"{'scale':6} {'agent':11} {'upd/s':>7} {'GFLOP/upd':>9} {'GEMM frac':>9} "
-              f"{'naive upd/s':>11} {'vs naive':>8} {'ceiling':>7} {'bf16 upd/s':>10} {'bf16 x':>6} "
-              f"{'act explore':>11} {'act mean':>8} {'act ua':>7}")
+    header = (f"{'scale':6} {'agent':11} {'GFLOP/upd':>9} {'fp32 upd/s':>10} {'frac':>5} "
+              f"{'bf16 upd/s':>10} {'frac':>5} {'bf16 x':>6} "
+              f"{'naive x':>7} {'act explore/mean/ua ms':>22}")
     print(header)
     print("-" * len(header))
     for scale in scales:
         config = hc.apply_scale(cfg, scale)
         for name in names:
             hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": args.threads}
-            agent = agents.make(name, obs_space, act_space, **hp)
+
+            def fresh(precision):
+                return agents.make(name, obs_space, act_space, **{**hp, "precision": precision})
+
+            agent = fresh("fp32")
             delay = math.lcm(hp["policy_delay"], hp.get("target_delay", 1))  # one full schedule cycle
             flops = count_flops(agent.update, batch, delay)
             sec = time_updates(agent.update, batch, args.budget)
-            bf = agents.make(name, obs_space, act_space, **{**hp, "precision": "bf16"})
-            sec_bf = time_updates(bf.update, batch, args.budget)
+            sec_bf = time_updates(fresh("bf16").update, batch, args.budget)
             naive_sec = math.nan
-            if not args.no_naive:
+            if args.naive:
                 naive = (NaiveSunrise if name in agents.SUNRISE_NAMES else NaiveTD3)(hp)
                 naive_sec = time_updates(naive.update, batch, args.budget)
             lat = {m: act_latency(agent, m) for m in ("explore", "mean")}
-            lat["ua"] = (act_latency(agent, "ua", config["robustness"]["headline_lambda"]) if agent.ensemble
-                         else math.nan)
-            row = {"scale": scale, "agent": name, "updates_per_s": 1 / sec, "gflop_per_update": flops / 1e9,
-                   "gemm_fraction": flops / sec / 1e9 / gemm, "naive_updates_per_s": 1 / naive_sec,
-                   "speedup_vs_naive": naive_sec / sec,
-                   "speedup_ceiling": naive_sec * gemm * 1e9 / flops, "bf16_updates_per_s": 1 / sec_bf,
-                   "bf16_speedup": sec / sec_bf, **{f"act_{m}_ms": v * 1e3 for m, v in lat.items()}}
+            lat["ua"] = (act_latency(agent, "ua", config["robustness"]["headline_lambda"])
+                         if agent.ensemble else math.nan)
+            row = {"scale": scale, "agent": name, "gflop_per_update": flops / 1e9,
+                   "updates_per_s": 1 / sec, "gemm_fraction": flops / sec / 1e9 / gemm,
+                   "bf16_updates_per_s": 1 / sec_bf,
+                   "bf16_gemm_fraction": flops / sec_bf / 1e9 / gemm_bf16,
+                   "bf16_speedup": sec / sec_bf,
+                   "naive_updates_per_s": 1 / naive_sec, "speedup_vs_naive": naive_sec / sec,
+                   **{f"act_{m}_ms": v * 1e3 for m, v in lat.items()}}
             rows.append(row)
-            print(f"{scale:6} {name:11} {row['updates_per_s']:7.2f} {row['gflop_per_update']:9.2f} "
-                  f"{row['gemm_fraction']:9.2f} {row['naive_updates_per_s']:11.2f} "
-                  f"{row['speedup_vs_naive']:7.2f}x {row['speedup_ceiling']:6.2f}x "
-                  f"{row['bf16_updates_per_s']:10.2f} "
-                  f"{row['bf16_speedup']:5.2f}x {row['act_explore_ms']:9.2f}ms "
-                  f"{row['act_mean_ms']:6.2f}ms {row['act_ua_ms']:5.2f}ms", flush=True)
+            acts = "/".join(f"{row[f'act_{m}_ms']:.2f}" for m in ("explore", "mean", "ua"))
+            print(f"{scale:6} {name:11} {row['gflop_per_update']:9.2f} {row['updates_per_s']:10.2f} "
+                  f"{row['gemm_fraction']:5.2f} {row['bf16_updates_per_s']:10.2f} "
+                  f"{row['bf16_gemm_fraction']:5.2f} {row['bf16_speedup']:5.2f}x "
+                  f"{row['speedup_vs_naive']:6.2f}x {acts:>22}", flush=True)
     g1_end = gemm_gflops(1)
     print(f"\nGEMM float32 1 thread at the end: {g1_end:.0f} GFLOP/s (start {g1:.0f}); a large "
           f"difference means the machine was shared during the run.")
+    print("\ngoals (issue 14" + ("" if units != "none" else "; not measurable without matrix units")
+          + "):")
+    for scale, who, key, least in GOALS:
+        for row in rows:
+            if row["scale"] == scale and row["agent"] in who:
+                verdict = "met" if row[key] >= least else "not met"
+                print(f"  {scale:6} {row['agent']:9} {key} {row[key]:.2f} (at least {least}): {verdict}")
     if args.json:
-        args.json.write_text(json.dumps({"gemm_gflops": {"1": g1, "2": g2, "bf16_1": gb1,
-                                                         "1_end": g1_end},
-                                         "threads": args.threads, "batch": args.batch,
-                                         "rows": rows}, indent=1))
+        args.json.write_text(json.dumps({
+            "cpu_model": cube.cpu_model(), "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
+            "cpu_matrix_units": units, "torch_version": torch.__version__,
+            "gemm_gflops": {"1": g1, "2": g2, "bf16_1": gb[1], "bf16_2": gb[2], "1_end": g1_end},
+            "threads": args.threads, "batch": args.batch, "rows": rows}, indent=1))
     return 0
 
 

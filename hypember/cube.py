@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 IDENTITY = ("env", "algo", "seed", "scenario")
 PROVENANCE = ("source", "hypember_version", "git_commit", "torch_version", "numpy_version", "config",
               "config_hash", "scale", "device", "precision", "cpu_model", "cpu_capability",
-              "torch_threads", "wall_time_s")
+              "cpu_matrix_units", "torch_threads", "wall_time_s")
 ORDER = ("env", "algo", "seed", "scenario", "level", "selection", "episode", "step", "x")
 
 # long_name and units (CF: "1" for dimensionless quantities and counts) of known variables.
@@ -87,6 +87,18 @@ def cpu_model() -> str:
 
 
 @functools.cache
+def cpu_matrix_units() -> str:
+    """The CPU's bf16 matrix units as /proc/cpuinfo names them ("amx_bf16"), else "none"."""
+    try:
+        flags = set(Path("/proc/cpuinfo").read_text().split())
+    except OSError:
+        flags = set()
+    if "amx_bf16" in flags or torch.cpu._is_amx_tile_supported():
+        return "amx_bf16"
+    return "none"
+
+
+@functools.cache
 def git_commit() -> str:
     """Commit of the project checkout, with "-dirty" for uncommitted changes; "unknown" without git."""
     if not (ROOT / ".git").exists():
@@ -122,6 +134,7 @@ def provenance(config=None, *, scale=None, device=None, wall_time_s=None) -> dic
         # bit-identity holds per CPU kind: another CPU rounds differently from the first update on
         "cpu_model": cpu_model(),
         "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
+        "cpu_matrix_units": cpu_matrix_units(),
         "torch_threads": torch.get_num_threads(),
     }
     if config is not None:

@@ -324,9 +324,10 @@ def test_same_seed_same_agent_and_reproducible_exploration():
     assert not np.array_equal(a.act(obs, "mean"), c.act(obs, "mean"))
 
 
-@pytest.mark.parametrize("name", ["td3", "polyl0_td3", "hypember"])
-def test_checkpoint_resumes_bit_identically(name):
-    agent = make(name)
+@pytest.mark.parametrize("name,precision", [("td3", "fp32"), ("polyl0_td3", "fp32"),
+                                            ("hypember", "fp32"), ("sunrise", "bf16")])
+def test_checkpoint_resumes_bit_identically(name, precision):
+    agent = make(name, precision=precision)
     for i in range(3):
         agent.update(batch(seed=i))
     buf = io.BytesIO()
@@ -335,7 +336,7 @@ def test_checkpoint_resumes_bit_identically(name):
     sd = torch.load(buf, weights_only=False)
     assert sd["header"] == {"name": name, "obs_dim": 3, "act_dim": 2,
                             "hparams": agent.hparams}
-    resumed = make(name, seed=99)  # other seed: everything comes from the checkpoint
+    resumed = make(name, seed=99, precision=precision)  # everything comes from the checkpoint
     resumed.load_state_dict(sd)
     for i in range(3, 6):
         x, y = agent.update(batch(seed=i)), resumed.update(batch(seed=i))

@@ -1,0 +1,93 @@
+"""Where one agent update's time goes, by kind of operator (torch.profiler; not run in CI).
+
+    python benchmarks/profile_update.py [--agents sunrise,hypember] [--updates 8] [--out FILE]
+
+For the ensembles at the quick and paper sizes, in fp32 and bf16, one thread, batch 256 and KS
+dimensions (the shapes of bench_agents.py): the self CPU time of the profiled updates split into
+matrix products (bmm, baddbmm, mm, addmm), dtype casts and copies (copy_, _to_copy), the optimiser
+steps and soft updates (fused Adam, lerp), and the remaining elementwise and reduction operators.
+Writes a markdown table (default benchmarks/results/profile_update.md).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import torch
+from torch.profiler import ProfilerActivity, profile
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_agents import ACT_DIM, OBS_DIM, make_batch  # noqa: E402
+
+from hypember import agents, cube  # noqa: E402
+from hypember import config as hc  # noqa: E402
+
+KINDS = {
+    "matrix products": ("aten::bmm", "aten::baddbmm", "aten::mm", "aten::addmm"),
+    "casts and copies": ("aten::copy_", "aten::_to_copy"),
+    "optimiser and soft update": ("aten::_fused_adam_", "aten::_fused_adamw_", "aten::lerp_",
+                                  "aten::_foreach_lerp_"),
+}
+
+
+def kind_of(op: str) -> str:
+    for kind, ops in KINDS.items():
+        if op in ops:
+            return kind
+    return "elementwise and other"
+
+
+def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, float]:
+    import gymnasium as gym
+    import numpy as np
+
+    config = hc.load(ROOT / "config.yaml", scale=scale)
+    hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": 1,
+          "precision": precision}
+    agent = agents.make(name, gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32),
+                        gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32), **hp)
+    batch = make_batch(256)
+    for _ in range(4):
+        agent.update(batch)
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(updates):
+            agent.update(batch)
+    seconds = defaultdict(float)
+    for event in prof.key_averages():
+        if event.key.startswith("aten::"):
+            seconds[kind_of(event.key)] += event.self_cpu_time_total / 1e6
+    total = sum(seconds.values())
+    return {k: v / total for k, v in seconds.items()}, total / updates
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--agents", default="sunrise,hypember")
+    ap.add_argument("--updates", type=int, default=8)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/profile_update.md")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    kinds = [*KINDS, "elementwise and other"]
+    lines = [f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
+             f"{torch.backends.cpu.get_cpu_capability()}, bf16 matrix units: {cube.cpu_matrix_units()}; "
+             f"one thread, batch 256; `python benchmarks/profile_update.py`.", "",
+             "| scale | agent | precision | ms / update (profiled ops) | " + " | ".join(kinds) + " |",
+             "|---" * (4 + len(kinds)) + "|"]
+    for scale in ("quick", "paper"):
+        for name in args.agents.split(","):
+            for precision in ("fp32", "bf16"):
+                shares, per = split(scale, name, precision, args.updates if scale == "quick" else 2)
+                lines.append(f"| {scale} | {name} | {precision} | {per * 1e3:.0f} | "
+                             + " | ".join(f"{shares.get(k, 0.0):.0%}" for k in kinds) + " |")
+                print(lines[-1], flush=True)
+    args.out.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
