@@ -283,6 +283,28 @@ def act_latency(agent, mode: str, lam: float | None = None, n: int = 100) -> flo
     return statistics.median(times)
 
 
+def print_paper_estimate(config, rows) -> None:
+    """CPU hours of the paper scale's training from these rates: its updates, plus one explore
+    act() per environment step (fp32 latency for both precisions; the env steps themselves are
+    under 1 % at paper size and left out)."""
+    training, seeds = config["training"], len(config["training"]["seeds"])
+    steps = {e: config["envs"][e]["kwargs"]["max_steps"] for e in config["envs"]}
+    updates = sum(training["episodes"][e] * training["updates_per_episode"][e] for e in steps) * seeds
+    acts = sum(training["episodes"][e] * steps[e] for e in steps) * seeds
+    total = {"fp32": 0.0, "bf16": 0.0}
+    parts = []
+    for r in rows:
+        act_s = acts * r["act_explore_ms"] / 1e3
+        hours = {p: (updates / r[k] + act_s) / 3600
+                 for p, k in (("fp32", "updates_per_s"), ("bf16", "bf16_updates_per_s"))}
+        for p in total:
+            total[p] += hours[p]
+        parts.append(f"{r['agent']} {hours['fp32']:,.0f} / {hours['bf16']:,.0f}")
+    print(f"\npaper scale, CPU hours of training (fp32 / bf16; {updates:,} updates and {acts:,} "
+          f"explore steps per agent): " + ", ".join(parts)
+          + f"; in all {total['fp32']:,.0f} / {total['bf16']:,.0f}")
+
+
 # the goals of issue 14, checked on every run: (scale, agents, ratio, at least)
 GOALS = [("quick", agents.SUNRISE_NAMES, "bf16_speedup", 2.0),
          ("paper", agents.SUNRISE_NAMES, "bf16_speedup", 4.0),
@@ -365,6 +387,9 @@ def main(argv=None) -> int:
                   f"{row['gemm_fraction']:5.2f} {row['bf16_updates_per_s']:10.2f} "
                   f"{row['bf16_gemm_fraction']:5.2f} {row['bf16_speedup']:5.2f}x "
                   f"{row['speedup_vs_naive']:6.2f}x {acts:>22}", flush=True)
+    paper = [r for r in rows if r["scale"] == "paper"]
+    if paper:
+        print_paper_estimate(hc.apply_scale(cfg, "paper"), paper)
     g1_end = gemm_gflops(1)
     print(f"\nGEMM float32 1 thread at the end: {g1_end:.0f} GFLOP/s (start {g1:.0f}); a large "
           f"difference means the machine was shared during the run.")
