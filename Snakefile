@@ -17,10 +17,9 @@ report: "workflow/report/workflow.rst"  # snakemake --report report.html
 # the one the main snakemake checked: its digest travels in the job's environment.
 CHECKED, DIGEST = "HYPEMBER_CHECKED_CONFIG", hc.digest(config)
 checked = os.environ.get(CHECKED) == DIGEST
-SCHEMA = Path(workflow.basedir) / hc.SCHEMA
-CFG = hc.resolve(dict(config), schema_path=SCHEMA, check_schema=not checked)
+CFG = hc.resolve(dict(config), check_schema=not checked)
 if not checked:
-    for problem in hc.other_scale_problems(dict(config), CFG["scale"], SCHEMA):
+    for problem in hc.other_scale_problems(dict(config), CFG["scale"]):
         print(f"WARNING (a scale this run does not use): {problem}", file=sys.stderr)
     hc.check(CFG)
     os.environ[CHECKED] = DIGEST

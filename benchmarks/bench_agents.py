@@ -306,9 +306,10 @@ def print_paper_estimate(config, rows) -> None:
 
 
 # the goals of issue 14, checked on every run: (scale, agents, ratio, at least)
-GOALS = [("quick", agents.SUNRISE_NAMES, "bf16_speedup", 2.0),
-         ("paper", agents.SUNRISE_NAMES, "bf16_speedup", 4.0),
-         ("paper", agents.SUNRISE_NAMES, "bf16_gemm_fraction", 0.6)]
+ENSEMBLES = [name for name in agents.NAMES if agents.is_ensemble(name)]
+GOALS = [("quick", ENSEMBLES, "bf16_speedup", 2.0),
+         ("paper", ENSEMBLES, "bf16_speedup", 4.0),
+         ("paper", ENSEMBLES, "bf16_gemm_fraction", 0.6)]
 
 
 def main(argv=None) -> int:
@@ -369,7 +370,7 @@ def main(argv=None) -> int:
             sec_bf = time_updates(fresh("bf16").update, batch, args.budget)
             naive_sec = math.nan
             if args.naive:
-                naive = (NaiveSunrise if name in agents.SUNRISE_NAMES else NaiveTD3)(hp)
+                naive = (NaiveSunrise if agents.is_ensemble(name) else NaiveTD3)(hp)
                 naive_sec = time_updates(naive.update, batch, args.budget)
             lat = {m: act_latency(agent, m) for m in ("explore", "mean")}
             lat["ua"] = (act_latency(agent, "ua", config["robustness"]["headline_lambda"])

@@ -9,14 +9,14 @@ change reruns exactly the jobs that read it.
 from __future__ import annotations
 
 import copy
-import functools
 import hashlib
 import json
 from pathlib import Path
 
 import yaml
 
-SCHEMA = Path("workflow/schemas/config.schema.yaml")
+from hypember import schema
+
 SELECTION_MEAN = "mean"
 
 
@@ -51,36 +51,10 @@ def deep_merge(base: dict, overlay: dict, where: str = "") -> dict:
     return merged
 
 
-@functools.lru_cache(maxsize=4)
-def _validator(schema_path: Path):
-    """The schema's validator, built once per run (the base and every scale are checked)."""
-    import jsonschema
-
-    schema = yaml.safe_load(schema_path.read_text())
-    # JSON Schema counts 256.0 as an integer; the code that uses a count does not
-    strict = jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
-        "integer", lambda _, v: isinstance(v, int) and not isinstance(v, bool))
-    return jsonschema.validators.extend(jsonschema.Draft202012Validator, type_checker=strict)(schema)
-
-
-def _schema_errors(config: dict, schema_path: Path) -> list[str]:
-    validator = _validator(Path(schema_path).resolve())
-    messages = []
-    for error in sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path)):
-        # oneOf/if-then errors are vague at the top; the deepest sub-error names the real key
-        leaf = error
-        while leaf.context:
-            leaf = max(leaf.context, key=lambda e: len(e.absolute_path))
-        key = ".".join(str(p) for p in leaf.absolute_path) or "<top level>"
-        messages.append(f"config key '{key}': {leaf.message}")
-    return messages
-
-
-def validate(config: dict, schema_path: Path | None = None, what: str = "config") -> None:
+def validate(config: dict, what: str = "config") -> None:
     """Raise one ConfigError listing every schema violation (or else every inconsistency between
     keys), each naming its key."""
-    schema_path = schema_path or project_root() / SCHEMA
-    errors = _schema_errors(config, schema_path)
+    errors = [f"config key {e}" for e in schema.errors(config)]
     if errors:
         raise ConfigError(f"invalid {what}:\n  " + "\n  ".join(errors))
     problems = list(_consistency_errors(config))
@@ -107,30 +81,29 @@ def _consistency_errors(config: dict):
                    f"episodes leave none of training.episodes.{env} = {episodes} to learn in")
 
 
-def resolve(raw: dict, scale: str | None = None, schema_path: Path | None = None,
-            check_schema: bool = True) -> dict:
+def resolve(raw: dict, scale: str | None = None, check_schema: bool = True) -> dict:
     """The config of one scale: validated base, scale overlay merged in, validated again
     (`check_schema=False` only merges: for a config already validated unchanged)."""
     if check_schema:
-        validate(raw, schema_path, "config.yaml")
+        validate(raw, "config.yaml")
     scale = scale or raw["scale"]
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scale': unknown scale '{scale}'; "
                           f"choose one of {sorted(raw['scales'])}")
     config = apply_scale(raw, scale)
     if check_schema:
-        validate({**config, "scales": raw["scales"]}, schema_path, f"scale '{scale}'")
+        validate({**config, "scales": raw["scales"]}, f"scale '{scale}'")
     return config
 
 
-def other_scale_problems(raw: dict, scale: str, schema_path: Path | None = None) -> list[str]:
+def other_scale_problems(raw: dict, scale: str) -> list[str]:
     """What is wrong with the scales other than `scale`: a typo there is found before you choose
     that scale, but need not stop a run of this one (the Snakefile prints them as warnings)."""
     problems = []
     for name in raw["scales"]:
         if name != scale:
             try:
-                resolve(raw, name, schema_path)
+                resolve(raw, name)
             except ConfigError as err:
                 problems.append(str(err))
     return problems
@@ -148,7 +121,7 @@ def load(path: str | Path = "config.yaml", scale: str | None = None) -> dict:
     """Read and resolve `path` (relative to the project root unless absolute)."""
     root = project_root()
     path = Path(path) if Path(path).is_absolute() else root / path
-    return resolve(yaml.safe_load(path.read_text()), scale, root / SCHEMA)
+    return resolve(yaml.safe_load(path.read_text()), scale)
 
 
 def check(config: dict) -> None:
@@ -196,8 +169,10 @@ def check(config: dict) -> None:
 
 
 def is_ensemble(config: dict, algo: str) -> bool:
-    """An ensemble agent (UA selections, Q std); a reference controller is none."""
-    return config["algorithms"].get(algo, {}).get("family") == "sunrise"
+    """An ensemble agent (UA selections, Q std), as its class says; a reference controller is none."""
+    from hypember import agents
+
+    return algo in config["algorithms"] and agents.is_ensemble(algo)
 
 
 def selections(config: dict, algo: str) -> list[str]:

@@ -19,11 +19,11 @@ from hypember.envs import make_vec
 def policy(job: dict, model=None):
     """What acts in a sweep or case job: the reference controller the job names, else the trained
     agent in `model` (rebuilt for this machine's runtime)."""
+    venv = make_vec(job["env"], 1, **job["env_kwargs"])
     if "reference" in job:
-        space = make_vec(job["env"], 1, **job["env_kwargs"]).single_action_space
         ref = job["reference"]
-        return controllers.make(ref["name"], job["env"], space, **ref["settings"])
-    return train.load_agent(model, job["env"], job["env_kwargs"], job["runtime"])
+        return controllers.make(ref["name"], job["env"], venv.single_action_space, **ref["settings"])
+    return agents.load(model, venv.single_observation_space, venv.single_action_space, **job["runtime"])
 
 
 def evaluator(job: dict) -> evaluate.Evaluator:
@@ -45,7 +45,7 @@ def train_run(job: dict, curve, model, checkpoint=None) -> xr.Dataset:
     wall_time = time.time() - started
     log = log.expand_dims(env=[job["env"]], algo=[job["algo"]], seed=[job["seed"]])
     cube.write(log, curve, config=job, title="hypember training curve", wall_time_s=wall_time)
-    train.save_agent(agent, model)
+    agents.save(agent, model)
     if checkpoint is not None:
         Path(checkpoint).unlink(missing_ok=True)  # complete: a rerun starts afresh
     return log

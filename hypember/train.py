@@ -9,7 +9,6 @@ CPU, with the same thread count).
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -21,7 +20,6 @@ from tqdm import tqdm  # a text bar on a terminal; notebooks get log lines inste
 
 from hypember import agents
 from hypember import config as config_lib
-from hypember.envs import make_vec
 from hypember.replay import ReplayBuffer
 
 EPISODE_KEYS = ("return", "length", "terminated", "wall_time")
@@ -42,28 +40,6 @@ def make_agent(name, config, env, *, seed):
                        **config_lib.agent_hparams(config, name, seed))
 
 
-def save_agent(agent, path):
-    """Write the trained agent's state_dict (its header names the agent and its hparams), atomically."""
-    return _save(path, agent.state_dict())
-
-
-def load_agent(path, env_name, env_kwargs, runtime):
-    """Rebuild a saved agent for env `env_name` on this machine's `runtime` (device, precision,
-    threads): the agent's name and hyperparameters come from the file itself."""
-    if not Path(path).exists():
-        raise FileNotFoundError(f"{path}: trained agent missing; run the train job that writes it")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-        head = state["header"]
-    except Exception as err:
-        raise OSError(f"{path}: unreadable agent file ({err}); delete it and rerun its train job") from err
-    venv = make_vec(env_name, 1, **env_kwargs)
-    agent = agents.make(head["name"], venv.single_observation_space, venv.single_action_space,
-                        **{**head["hparams"], **runtime})
-    agent.load_state_dict(state)
-    return agent
-
-
 def _header(env, agent, **run_hparams):
     """What a checkpoint must match to be resumed by this run (the episode budget may grow; the
     agent's own load_state_dict checks its hyperparameters)."""
@@ -72,19 +48,6 @@ def _header(env, agent, **run_hparams):
             "env": getattr(spec, "id", None), "env_kwargs": dict(getattr(spec, "kwargs", None) or {}),
             "obs_dim": int(env.observation_space.shape[0]), "act_dim": int(env.action_space.shape[0]),
             **run_hparams}
-
-
-def _save(path, state):
-    """torch.save to a temporary file beside `path`, then rename: a kill never leaves half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        torch.save(state, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
 
 
 def _load(path, header):
@@ -197,10 +160,11 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
                           "wall_time": time.perf_counter() - t0,
                           "train_wall_time": sum(r["wall_time"] for r in rows)})
         if checkpoint is not None and ((episode + 1) % checkpoint_every == 0 or last):
-            _save(checkpoint, {"header": header, "episode": episode + 1, "rows": rows, "evals": evals,
-                               "agent": agent.state_dict(), "replay": replay.state_dict(),
-                               "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
-                               "env_rng": env.unwrapped.np_random.bit_generator.state})
+            agents.atomic_save(checkpoint, {
+                "header": header, "episode": episode + 1, "rows": rows, "evals": evals,
+                "agent": agent.state_dict(), "replay": replay.state_dict(),
+                "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+                "env_rng": env.unwrapped.np_random.bit_generator.state})
         if not bar and ((episode + 1) % log_every == 0 or last):
             print(_log_line(row, rows, evals, episodes, time.perf_counter() - began), flush=True)
     log = _to_dataset(rows)

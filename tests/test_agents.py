@@ -33,7 +33,7 @@ def hparams(name, **extra):
     actor, critic = NETS[name]
     hp = {"gamma": 0.99, "tau": 0.005, "policy_delay": 2, "actor": actor, "critic": critic,
           "critic_loss": "huber", "actor_lr": 1e-3, "critic_lr": 1e-3}
-    if name in agents.TD3_NAMES:
+    if not agents.is_ensemble(name):
         hp.update(family="td3", explore_noise=0.1, target_noise=0.2, noise_clip=0.5)
     else:
         hp.update(family="sunrise", target_delay=2, ensemble_size=3, alpha_lr=1e-4, init_alpha=0.1,
@@ -248,7 +248,7 @@ def _changed(before, module):
     return any(not torch.equal(a, b) for a, b in zip(before, module.parameters()))
 
 
-@pytest.mark.parametrize("name", agents.SUNRISE_NAMES)
+@pytest.mark.parametrize("name", [n for n in agents.NAMES if agents.is_ensemble(n)])
 def test_sunrise_actor_every_update_and_target_every_target_delay(name):
     """policy_delay 1, target_delay 2 (Algorithm 1): actors, entropy coefficients and critics
     change at every update, the target critics only at every 2nd."""
@@ -287,7 +287,7 @@ def test_optimisers_as_in_the_authors_code():
 @pytest.mark.parametrize("name", agents.NAMES)
 def test_update_never_synchronises_with_the_host(name, monkeypatch):
     """No .item() / float() / bool() of a tensor inside update: the caller fetches the dict."""
-    agent = make(name, policy_delay=1) if name in agents.SUNRISE_NAMES else make(name)
+    agent = make(name, policy_delay=1) if agents.is_ensemble(name) else make(name)
     b = {k: torch.as_tensor(v) for k, v in batch().items()}
 
     def boom(*args, **kwargs):
@@ -354,19 +354,20 @@ def test_unknown_agent_name():
 
 
 @pytest.mark.parametrize("key,value,match", [
-    ("gamma", 1.5, "'gamma' must be a number in"),
-    ("actor_lr", "3e-4", "'actor_lr' must be a number"),
-    ("policy_delay", 0, "'policy_delay' must be an int >= 1"),
-    ("policy_delay", 2.0, "'policy_delay' must be an int"),
-    ("critic_loss", "l1", "'critic_loss' must be one of"),
+    ("gamma", 1.5, "'gamma': 1.5 is greater than the maximum of 1"),
+    ("gamma", math.nan, "'gamma': nan is not of type 'number'"),
+    ("actor_lr", "3e-4", "'actor_lr': '3e-4' is not of type 'number'"),
+    ("policy_delay", 0, "'policy_delay': 0 is less than the minimum of 1"),
+    ("policy_delay", 2.0, "'policy_delay': 2.0 is not of type 'integer'"),
+    ("critic_loss", "l1", "'critic_loss': 'l1' is not one of"),
     ("family", "sunrise", "'family' must be 'td3'"),
-    ("precision", "fp16", "'precision' must be one of"),
-    ("device", "tpu", "'device' must be one of"),
-    ("seed", -1, "'seed' must be"),
-    ("threads", 0, "'threads' must be"),
+    ("precision", "fp16", "'precision': 'fp16' is not one of"),
+    ("device", "tpu", "'device': 'tpu' is not one of"),
+    ("seed", -1, "'seed': -1 is not an int"),
+    ("threads", 0, "'threads': 0 is not None or an int >= 1"),
     ("explore_noise", -0.1, "'explore_noise'"),
-    ("actor", {"type": "hyper", "trunk": [8], "blocks": 0, "generated": [4]}, r"actor\.type"),
-    ("critic", {"type": "mlp", "hidden": "256"}, r"critic\.hidden"),
+    ("actor", {"type": "hyper", "trunk": [8], "blocks": 0, "generated": [4]}, r"'actor\.type': td3 trains a 'mlp'"),
+    ("critic", {"type": "mlp", "hidden": "256"}, r"'critic\.hidden': '256' is not of type 'array'"),
 ])
 def test_bad_hyperparameter_td3(key, value, match):
     with pytest.raises(ValueError, match=match):
@@ -374,12 +375,12 @@ def test_bad_hyperparameter_td3(key, value, match):
 
 
 @pytest.mark.parametrize("key,value,match", [
-    ("ensemble_size", 1, "'ensemble_size' must be an int >= 2"),
-    ("log_std_bounds", [2.0, -10.0], "'log_std_bounds'"),
+    ("ensemble_size", 1, "'ensemble_size': 1 is less than the minimum of 2"),
+    ("log_std_bounds", [2.0, -10.0], "'log_std_bounds': .* lo < hi"),
     ("init_alpha", 0.0, "'init_alpha'"),
     ("bellman_temperature", "20", "'bellman_temperature'"),
-    ("target_delay", 0, "'target_delay' must be an int >= 1"),
-    ("policy_delay", 0, "'policy_delay' must be an int >= 1"),
+    ("target_delay", 0, "'target_delay': 0 is less than the minimum of 1"),
+    ("policy_delay", 0, "'policy_delay': 0 is less than the minimum of 1"),
 ])
 def test_bad_hyperparameter_sunrise(key, value, match):
     with pytest.raises(ValueError, match=match):
@@ -389,21 +390,21 @@ def test_bad_hyperparameter_sunrise(key, value, match):
 def test_missing_and_unknown_hyperparameters():
     hp = hparams("hypember")
     del hp["ucb_eta"]
-    with pytest.raises(ValueError, match="'ucb_eta' is missing"):
+    with pytest.raises(ValueError, match="'ucb_eta' is a required property"):
         agents.make("hypember", OBS, ACT, **hp)
-    with pytest.raises(ValueError, match="unknown hyperparameter 'explore_noise'"):
+    with pytest.raises(ValueError, match="'explore_noise': not a key of this kind"):
         agents.make("hypember", OBS, ACT, **hparams("hypember"), explore_noise=0.1)
-    with pytest.raises(ValueError, match="unknown hyperparameter 'lr'"):
+    with pytest.raises(ValueError, match="'lr' was unexpected"):
         agents.make("td3", OBS, ACT, **hparams("td3"), lr=1e-3)
-    with pytest.raises(ValueError, match="unknown hyperparameter 'target_delay'"):
+    with pytest.raises(ValueError, match="'target_delay': not a key of this kind"):
         agents.make("td3", OBS, ACT, **hparams("td3"), target_delay=2)  # TD3: targets follow the actor
     hp = hparams("sunrise")
     del hp["target_delay"]
-    with pytest.raises(ValueError, match="'target_delay' is missing"):
+    with pytest.raises(ValueError, match="'target_delay' is a required property"):
         agents.make("sunrise", OBS, ACT, **hp)
     hp = hparams("polyl0_td3")
     del hp["actor"]["adamw_weight_decay"]
-    with pytest.raises(ValueError, match=r"actor\.adamw_weight_decay' is missing"):
+    with pytest.raises(ValueError, match=r"'actor': 'adamw_weight_decay' is a required property"):
         agents.make("polyl0_td3", OBS, ACT, **hp)
 
 

@@ -23,17 +23,18 @@ def error_of(raw, change):
 
 @pytest.mark.parametrize("change, key", [
     (lambda c: c["robustness"].update(levels=[0.0, -0.1]), "robustness.levels.1"),
-    (lambda c: c["algorithms"].update(td4=c["algorithms"]["td3"]), "algorithms"),
+    (lambda c: c["algorithms"].update({"TD 4": c["algorithms"]["td3"]}), "algorithms"),
     (lambda c: c["algorithms"]["td3"].update(actor_lr="fast"), "algorithms.td3.actor_lr"),
     (lambda c: c["algorithms"]["sunrise"].update(actorlr=1e-3), "algorithms.sunrise"),
     (lambda c: c["algorithms"]["td3"]["actor"].update(hidden=[0, 8]), "algorithms.td3.actor.hidden.0"),
     (lambda c: c["algorithms"]["sunrise"].pop("ucb_eta"), "algorithms.sunrise"),
     (lambda c: c["algorithms"]["hypember"].pop("target_delay"), "algorithms.hypember"),
     (lambda c: c["algorithms"]["sunrise"].pop("policy_delay"), "algorithms.sunrise"),  # no silent TD3 default
-    (lambda c: c["algorithms"]["td3"].update(target_delay=2), "algorithms.td3"),
+    (lambda c: c["algorithms"]["td3"].update(target_delay=2), "algorithms.td3.target_delay"),
+    (lambda c: c["algorithms"]["sunrise"].update(explore_noise=0.1), "algorithms.sunrise.explore_noise"),
     (lambda c: c["algorithms"]["polyl0_td3"]["actor"].pop("adamw_weight_decay"), "algorithms.polyl0_td3.actor"),
     (lambda c: c["training"].update(seeds=[]), "training.seeds"),
-    (lambda c: c["cases"]["ks"].update(algos=["td4"]), "cases.ks.algos.0"),
+    (lambda c: c["cases"]["ks"].update(algos=["td4"]), "cases.ks.algos"),
     (lambda c: c["report"].update(training_reward_last=0), "report.training_reward_last"),
     (lambda c: c["cases"]["gyre"]["reset"].pop("target"), "cases.gyre.reset"),
     (lambda c: c["cases"]["gyre"].pop("q_grid"), "cases.gyre"),
@@ -85,6 +86,9 @@ def test_a_typo_in_a_network_spec_names_the_spec_and_the_word(raw):
     (lambda c: c["cases"]["gyre"]["reset"].update(muu=0.2), "cases.gyre.reset", "muu"),
     (lambda c: c["envs"]["ks"]["kwargs"].pop("dt"), "envs.ks.kwargs", "missing ['dt']"),
     (lambda c: c["cases"]["ks"]["reset"].update(mu=0.9), "cases.ks.reset", "within [-0.25, 0.25]"),
+    (lambda c: c["algorithms"].update(td4=c["algorithms"]["td3"]), "algorithms.td4", "unknown agent name 'td4'"),
+    (lambda c: c["algorithms"]["td3"].update(critic={"type": "hyper", "trunk": [8], "blocks": 0, "generated": [4]}),
+     "algorithms.td3", "'critic.type': td3 trains a 'mlp' network"),
 ])
 def test_what_only_the_code_can_check_is_checked_before_any_job(raw, change, key, words):
     bad = copy.deepcopy(raw)
@@ -200,11 +204,8 @@ def test_notebook_hash_ignores_outputs_and_metadata(tmp_path):
     assert hc.notebook_code_hash(copy_path) != hc.notebook_code_hash(source)
 
 
-def test_schema_knows_exactly_the_agents_the_package_builds():
+def test_the_figures_label_only_agents_the_package_builds():
     from hypember import agents
     from hypember.figures import AGENT_LABELS
 
-    schema = yaml.safe_load((hc.project_root() / hc.SCHEMA).read_text())
-    names = set(agents.NAMES)
-    assert set(schema["$defs"]["algo_name"]["enum"]) == names == set(agents.NETWORKS)
-    assert set(AGENT_LABELS) <= names  # a display name is optional (a user's agent keeps its own)
+    assert set(AGENT_LABELS) <= set(agents.NAMES)  # a display name is optional

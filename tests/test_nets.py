@@ -285,9 +285,9 @@ def test_factory_and_spec_errors():
         make_critic({"type": "poly"}, 2, 3, 1)
     with pytest.raises(ValueError, match=r"actor\.hidden"):
         check_spec({"type": "mlp", "hidden": [8, 0]}, "actor", ("mlp",))
-    with pytest.raises(ValueError, match=r"actor\.trunk' is missing"):
+    with pytest.raises(ValueError, match=r"'actor': 'trunk' is a required property"):
         check_spec({"type": "hyper", "blocks": 0, "generated": []}, "actor", ("hyper",))
-    with pytest.raises(ValueError, match=r"actor\.width' is unknown"):
+    with pytest.raises(ValueError, match=r"'actor': .*'width' was unexpected"):
         check_spec({"type": "mlp", "hidden": [8], "width": 3}, "actor", ("mlp",))
     with pytest.raises(ValueError, match=r"actor\.drop_rate"):
         check_spec({"type": "poly", "degree": 2, "drop_rate": 1.5, "temperature": 0.5,
@@ -295,3 +295,5 @@ def test_factory_and_spec_errors():
                     "adamw_weight_decay": 0.01}, "actor", ("poly",))
     with pytest.raises(ValueError, match=r"actor\.adamw_weight_decay"):
         check_spec({"type": "poly", **{**POLY_SPEC, "adamw_weight_decay": -0.01}}, "actor", ("poly",))
+    with pytest.raises(ValueError, match=r"'actor\.stretch\.1': 0.9 is less than or equal to the minimum of 1"):
+        check_spec({"type": "poly", **{**POLY_SPEC, "stretch": [-0.1, 0.9]}}, "actor", ("poly",))

@@ -166,10 +166,11 @@ def test_make_agent_merges_config():
 def test_save_and_load_agent(tmp_path):
     env, agent = build("sunrise", ensemble_size=2)
     train.run(env, agent, **{**RUN, "episodes": 3}, progress=False)
-    path = train.save_agent(agent, tmp_path / "train" / "seed3.pt")
-    loaded = train.load_agent(path, "gyre", {"max_steps": 25}, {"device": "cpu", "precision": "fp32", "threads": 1})
+    path = agents.save(agent, tmp_path / "train" / "seed3.pt")
+    loaded = agents.load(path, env.observation_space, env.action_space, device="cpu", precision="fp32",
+                         threads=1)
     assert loaded.name == "sunrise" and loaded.hparams["ensemble_size"] == 2
     obs = env.reset(seed=0)[0][None]
     np.testing.assert_array_equal(loaded.act(obs, mode="ua", lam=0.25), agent.act(obs, mode="ua", lam=0.25))
     with pytest.raises(FileNotFoundError, match="missing.pt"):
-        train.load_agent(tmp_path / "missing.pt", "gyre", {}, {})
+        agents.load(tmp_path / "missing.pt", env.observation_space, env.action_space)

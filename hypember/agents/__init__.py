@@ -11,22 +11,58 @@ ValueError naming it.
 An agent has act(obs, mode="explore"|"mean"|"ua", lam=None) -> float32 actions in the action Box
 (lam, a number >= 0, is required by "ua" and ignored by the other modes),
 update(batch) -> dict of detached 0-dim tensors (fetched by the caller once per episode), q_values(obs, actions) -> (members, batch),
-state_dict() / load_state_dict(sd).
+state_dict() / load_state_dict(sd); `save(agent, path)` and `load(path, spaces, **runtime)` write
+and rebuild one.
 """
 from __future__ import annotations
 
-from .common import NAMES, NETWORKS, SUNRISE_NAMES, TD3_NAMES, AgentBase, validate_hparams
+from pathlib import Path
+
+import torch
+
+from .common import AGENTS, NAMES, AgentBase, atomic_save, validate_hparams
 from .sunrise import SunriseAgent
 from .td3 import TD3Agent
+
+FAMILIES = {"td3": TD3Agent, "sunrise": SunriseAgent}  # family -> the class that implements it
+
+
+def agent_class(name: str) -> type[AgentBase]:
+    """The class of agent `name` (one of NAMES)."""
+    if not isinstance(name, str) or name not in AGENTS:
+        raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
+    return FAMILIES[AGENTS[name][0]]
+
+
+def is_ensemble(name: str) -> bool:
+    """Whether agent `name` is an ensemble (UA selections, a spread of Q over its critics)."""
+    return agent_class(name).ensemble
 
 
 def make(name: str, observation_space, action_space, **hparams) -> AgentBase:
     """Build agent `name` (one of NAMES) for the given gymnasium Box spaces."""
-    if not isinstance(name, str) or name not in NAMES:
-        raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
-    cls = TD3Agent if name in TD3_NAMES else SunriseAgent
-    return cls(name, observation_space, action_space, hparams)
+    return agent_class(name)(name, observation_space, action_space, hparams)
 
 
-__all__ = ["NAMES", "NETWORKS", "AgentBase", "SunriseAgent", "TD3Agent", "make",
-           "validate_hparams"]
+def save(agent: AgentBase, path) -> Path:
+    """Write the agent's state_dict (its header names the agent and its hparams), atomically."""
+    return atomic_save(path, agent.state_dict())
+
+
+def load(path, observation_space, action_space, **runtime) -> AgentBase:
+    """Rebuild a saved agent for these spaces on this machine's `runtime` (device, precision,
+    threads): the agent's name and hyperparameters come from the file itself."""
+    if not Path(path).exists():
+        raise FileNotFoundError(f"{path}: trained agent missing; run the train job that writes it")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+        head = state["header"]
+    except Exception as err:
+        raise OSError(f"{path}: unreadable agent file ({err}); delete it and rerun its train job") from err
+    agent = make(head["name"], observation_space, action_space, **{**head["hparams"], **runtime})
+    agent.load_state_dict(state)
+    return agent
+
+
+__all__ = ["AGENTS", "FAMILIES", "NAMES", "AgentBase", "SunriseAgent", "TD3Agent", "agent_class",
+           "is_ensemble", "load", "make", "save", "validate_hparams"]

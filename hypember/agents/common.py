@@ -1,118 +1,76 @@
 """What both agent families share: hyperparameter validation, spaces, devices, checkpoints.
 
 No hyperparameter has a default here: every key of config.yaml's `agent_defaults` merged with
-`algorithms[name]` is required; only the runtime keys (device, precision, seed, threads) default.
+`algorithms[name]` is required, with the schema's limits; only the runtime keys (device,
+precision, seed, threads) default.
 """
 from __future__ import annotations
 
 import contextlib
 import copy
-import math
+import os
+from pathlib import Path
 
 import numpy as np
 import torch
 
-from ..nets import _is_int, _is_num, check_spec
+from .. import schema
 
-TD3_NAMES = ("td3", "hyperl", "polyl0_td3")
-SUNRISE_NAMES = ("sunrise", "hypember")
-NAMES = TD3_NAMES + SUNRISE_NAMES
-
-# network types (actor, critic) allowed per agent name
-NETWORKS = {
-    "td3": ("mlp", "mlp"),
-    "hyperl": ("hyper", "hyper"),
-    "polyl0_td3": ("poly", "mlp"),
-    "sunrise": ("mlp", "mlp"),
-    "hypember": ("hyper", "hyper"),
+# The paper's five agents: name -> (family, actor network type, critic network type). A family
+# is one class (hypember.agents.FAMILIES); the name fixes which networks it trains.
+AGENTS = {
+    "td3": ("td3", "mlp", "mlp"),
+    "hyperl": ("td3", "hyper", "hyper"),
+    "polyl0_td3": ("td3", "poly", "mlp"),
+    "sunrise": ("sunrise", "mlp", "mlp"),
+    "hypember": ("sunrise", "hyper", "hyper"),
 }
+NAMES = tuple(AGENTS)
 
 
-def _num(lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
-    def ok(v):
-        if not _is_num(v) or not math.isfinite(v):
-            return False
-        return (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    text = f"a number in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
-    return ok, text
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
-def _int(lo):
-    return (lambda v: _is_int(v) and v >= lo), f"an int >= {lo}"
-
-
-def _choice(*values):
-    return (lambda v: isinstance(v, str) and v in values), f"one of {list(values)}"
-
-
-COMMON = {
-    "family": _choice("td3", "sunrise"),
-    "gamma": _num(0.0, 1.0),
-    "tau": _num(0.0, 1.0, lo_open=True),
-    "policy_delay": _int(1),
-    "actor": ((lambda v: isinstance(v, dict)), "a network spec dict"),
-    "critic": ((lambda v: isinstance(v, dict)), "a network spec dict"),
-    "critic_loss": _choice("mse", "huber"),
-    "actor_lr": _num(0.0, 1.0, lo_open=True),
-    "critic_lr": _num(0.0, 1.0, lo_open=True),
-}
-FAMILY = {
-    "td3": {
-        "explore_noise": _num(0.0),
-        "target_noise": _num(0.0),
-        "noise_clip": _num(0.0),
-    },
-    "sunrise": {
-        # `policy_delay` (COMMON) is the actor/entropy-coefficient delay; the target critics'
-        # soft update has its own delay (Algorithm 1: actors every update, targets every 2nd)
-        "target_delay": _int(1),
-        "ensemble_size": _int(2),
-        "alpha_lr": _num(0.0, 1.0),
-        "init_alpha": _num(0.0, lo_open=True),
-        "log_std_bounds": ((lambda v: isinstance(v, (list, tuple)) and len(v) == 2
-                            and all(_is_num(x) and math.isfinite(x) for x in v) and v[0] < v[1]),
-                           "a pair [lo, hi] of numbers with lo < hi"),
-        "ucb_eta": _num(0.0),
-        "bellman_temperature": _num(0.0),
-    },
-}
+# runtime keys, not hyperparameters: checked here, with the defaults of the Python API (a job
+# always passes config.yaml's runtime). threads None leaves torch's thread count alone.
 RUNTIME = {
-    "device": (_choice("auto", "cpu", "cuda"), "auto"),
-    "precision": (_choice("fp32", "bf16"), "fp32"),
-    "seed": (((lambda v: _is_int(v) and 0 <= v < 2**63), "an int in [0, 2**63)"), 0),
-    "threads": (((lambda v: v is None or (_is_int(v) and v >= 1)), "None or an int >= 1"), None),
+    "device": "auto",
+    "precision": "fp32",
+    "seed": 0,
+    "threads": None,
 }
+
+
+def _runtime_errors(hp: dict) -> list[str]:
+    out = schema.errors({k: hp[k] for k in ("device", "precision")}, "runtime_choices")
+    if not (_is_int(hp["seed"]) and 0 <= hp["seed"] < 2**63):
+        out.append(f"'seed': {hp['seed']!r} is not an int in [0, 2**63)")
+    if not (hp["threads"] is None or (_is_int(hp["threads"]) and hp["threads"] >= 1)):
+        out.append(f"'threads': {hp['threads']!r} is not None or an int >= 1")
+    return out
 
 
 def validate_hparams(name: str, hparams: dict) -> dict:
-    """The complete, checked hyperparameters of agent `name` (runtime defaults filled in)."""
-    if name not in NAMES:
+    """The complete, checked hyperparameters of agent `name` (runtime defaults filled in): the
+    schema's `agent` definition (hypember/config.schema.yaml) gives every limit."""
+    if name not in AGENTS:
         raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
-    family = "td3" if name in TD3_NAMES else "sunrise"
+    family, actor_type, critic_type = AGENTS[name]
     if "family" in hparams and hparams["family"] != family:  # first: every other key follows it
         raise ValueError(f"agent {name!r}: hyperparameter 'family' must be {family!r}, "
                          f"got {hparams['family']!r}")
-    keys = {**COMMON, **FAMILY[family]}
-    for key in keys:
-        if key not in hparams:
-            raise ValueError(f"agent {name!r}: hyperparameter '{key}' is missing")
-    for key in hparams:
-        if key not in keys and key not in RUNTIME:
-            raise ValueError(f"agent {name!r}: unknown hyperparameter '{key}' "
-                             f"(allowed: {sorted(keys) + sorted(RUNTIME)})")
-    for key, (ok, allowed) in keys.items():
-        if not ok(hparams[key]):
-            raise ValueError(f"agent {name!r}: hyperparameter '{key}' must be {allowed}, "
-                             f"got {hparams[key]!r}")
-    actor_type, critic_type = NETWORKS[name]
-    check_spec(hparams["actor"], "actor", (actor_type,))
-    check_spec(hparams["critic"], "critic", (critic_type,))
-    out = copy.deepcopy(dict(hparams))
-    for key, ((ok, allowed), default) in RUNTIME.items():
-        value = out.setdefault(key, default)
-        if not ok(value):
-            raise ValueError(f"agent {name!r}: hyperparameter '{key}' must be {allowed}, "
-                             f"got {value!r}")
+    out = copy.deepcopy({**RUNTIME, **hparams})
+    problems = schema.errors({k: v for k, v in out.items() if k not in RUNTIME}, "agent")
+    problems += _runtime_errors(out)
+    for role, kind in (("actor", actor_type), ("critic", critic_type)):
+        if not problems and out[role]["type"] != kind:
+            problems.append(f"'{role}.type': {name} trains a {kind!r} network, not {out[role]['type']!r}")
+    bounds = out.get("log_std_bounds")
+    if not problems and bounds is not None and not bounds[0] < bounds[1]:
+        problems.append(f"'log_std_bounds': {bounds!r} is not a pair [lo, hi] with lo < hi")
+    if problems:
+        raise ValueError(f"agent {name!r}: invalid hyperparameters: " + "; ".join(problems))
     return out
 
 
@@ -146,6 +104,19 @@ def tune_allocator() -> bool:
         return False
     _ALLOCATOR_TUNED = ok
     return ok
+
+
+def atomic_save(path, state) -> Path:
+    """torch.save to a temporary file beside `path`, then rename: a kill never leaves half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        torch.save(state, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
 
 
 def resolve_device(device: str) -> torch.device:

@@ -6,13 +6,14 @@ actors map obs (B, obs_dim) -> (N, B, out_dim), critics map obs (B, obs_dim) and
 
 `make_actor(spec, n, obs_dim, out_dim, generator)` / `make_critic(spec, n, obs_dim, act_dim,
 generator)` build one from a spec dict ({type: mlp|hyper|poly, ...}); `check_spec` validates a spec
-and names the offending key. A new network type is one entry in ACTORS/CRITICS and SPEC_KEYS.
+against the schema's `net` and names the offending key. A new network type is one entry in
+ACTORS/CRITICS and one branch of the schema's `net`.
 """
 from __future__ import annotations
 
-import math
-
 import torch
+
+from .. import schema
 
 from .hyper import HyperActor, HyperCritic, HyperNet
 from .mlp import EnsembleLinear, EnsembleMLP, MLPActor, MLPCritic
@@ -22,63 +23,17 @@ ACTORS = {"mlp": MLPActor, "hyper": HyperActor, "poly": PolyL0Actor}
 CRITICS = {"mlp": MLPCritic, "hyper": HyperCritic}
 
 
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _widths(v, allow_empty: bool) -> bool:
-    return (isinstance(v, (list, tuple)) and (allow_empty or len(v) > 0)
-            and all(_is_int(w) and w >= 1 for w in v))
-
-
-# key -> (check, description of the allowed values)
-SPEC_KEYS = {
-    "mlp": {"hidden": (lambda v: _widths(v, True), "a list of positive ints")},
-    "hyper": {
-        "trunk": (lambda v: _widths(v, False), "a non-empty list of positive ints"),
-        "blocks": (lambda v: _is_int(v) and v >= 0, "an int >= 0"),
-        "generated": (lambda v: _widths(v, True), "a list of positive ints"),
-    },
-    "poly": {
-        # the schema's limit: the features grow as C(n + degree, degree) (9 inputs: 220 at 3)
-        "degree": (lambda v: _is_int(v) and 1 <= v <= 3, "an int in [1, 3]"),
-        "drop_rate": (lambda v: _is_num(v) and 0 < v < 1, "a number in (0, 1)"),
-        "temperature": (lambda v: _is_num(v) and v > 0, "a number > 0"),
-        "stretch": (lambda v: isinstance(v, (list, tuple)) and len(v) == 2
-                    and all(_is_num(x) for x in v) and v[0] < 0 and v[1] > 1,
-                    "a pair [lo, hi] with lo < 0 and hi > 1"),
-        "l0_weight_decay": (lambda v: _is_num(v) and v >= 0, "a number >= 0"),
-        "l0_penalty": (lambda v: _is_num(v) and v >= 0, "a number >= 0"),
-        # the actor's AdamW decoupled weight decay (the agent's optimiser reads it)
-        "adamw_weight_decay": (lambda v: _is_num(v) and math.isfinite(v) and v >= 0,
-                               "a number >= 0"),
-    },
-}
-
-
 def check_spec(spec, where: str, allowed_types) -> None:
-    """Raise ValueError naming `where.key` if the network spec is malformed."""
+    """Raise ValueError naming `where.key` if the network spec breaks the schema's `net`
+    definition (hypember/config.schema.yaml) or is not of an allowed type."""
     if not isinstance(spec, dict):
         raise ValueError(f"hyperparameter '{where}' must be a dict with a 'type', got {spec!r}")
-    kind = spec.get("type")
-    if kind not in allowed_types:
+    if spec.get("type") not in allowed_types:
         raise ValueError(f"hyperparameter '{where}.type' must be one of {sorted(allowed_types)}, "
-                         f"got {kind!r}")
-    keys = SPEC_KEYS[kind]
-    for key in keys:
-        if key not in spec:
-            raise ValueError(f"hyperparameter '{where}.{key}' is missing (type {kind})")
-    for key in spec:
-        if key != "type" and key not in keys:
-            raise ValueError(f"hyperparameter '{where}.{key}' is unknown for type {kind} "
-                             f"(allowed: {sorted(keys)})")
-    for key, (ok, allowed) in keys.items():
-        if not ok(spec[key]):
-            raise ValueError(f"hyperparameter '{where}.{key}' must be {allowed}, got {spec[key]!r}")
+                         f"got {spec.get('type')!r}")
+    problems = schema.errors(spec, "net", where)
+    if problems:
+        raise ValueError("invalid network spec: " + "; ".join(problems))
 
 
 def make_actor(spec: dict, n: int, obs_dim: int, out_dim: int,

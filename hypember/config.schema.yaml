@@ -1,4 +1,6 @@
 # JSON Schema of config.yaml, checked (for the base config and for the resolved scale) before any job.
+# The one source of every limit: the agents check their hyperparameters against `agent`, the
+# networks their specs against `net` (hypember/schema.py).
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: hypember experiment configuration
 type: object
@@ -10,6 +12,7 @@ $defs:
   nonneg: {type: number, minimum: 0}
   posint: {type: integer, minimum: 1}
   lr: {type: number, exclusiveMinimum: 0, maximum: 1}
+  absent: {not: {}}   # a key the chosen branch does not take (hypember/schema.py names it so)
   range: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
   level: {type: number, minimum: 0, maximum: 1}
   widths: {type: array, items: {$ref: "#/$defs/posint"}, minItems: 1}
@@ -22,7 +25,13 @@ $defs:
       id: {type: string}
       kwargs: {type: object}       # checked by the environment's constructor
       eval_kwargs: {type: object}
-  algo_name: {enum: [td3, hyperl, polyl0_td3, sunrise, hypember]}
+  # an agent's name is a wildcard and a file name; which names exist, hypember.agents.AGENTS says
+  algo_name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
+  device: {enum: [auto, cpu, cuda]}
+  precision: {enum: [fp32, bf16]}
+  runtime_choices:  # the runtime keys an agent takes from config.yaml's runtime as they are
+    type: object
+    properties: {device: {$ref: "#/$defs/device"}, precision: {$ref: "#/$defs/precision"}}
   net:
     # one branch per type (if/then, not oneOf: an error then names the key inside the chosen type)
     type: object
@@ -50,7 +59,11 @@ $defs:
             degree: {type: integer, minimum: 1, maximum: 3}
             drop_rate: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
             temperature: {$ref: "#/$defs/pos"}
-            stretch: {$ref: "#/$defs/range"}
+            stretch:   # the hard-concrete gate's stretch (lo, hi), around [0, 1]
+              type: array
+              prefixItems: [{type: number, exclusiveMaximum: 0}, {type: number, exclusiveMinimum: 1}]
+              minItems: 2
+              maxItems: 2
             l0_weight_decay: {$ref: "#/$defs/nonneg"}
             l0_penalty: {$ref: "#/$defs/nonneg"}
             adamw_weight_decay: {$ref: "#/$defs/nonneg"}   # the poly actor's AdamW decoupled decay
@@ -81,10 +94,24 @@ $defs:
       bellman_temperature: {$ref: "#/$defs/nonneg"}     # 0: unweighted backups
     additionalProperties: false
     if: {properties: {family: {const: td3}}}
-    then:
+    then:  # TD3: the targets follow the actor (policy_delay); no ensemble keys
       required: [explore_noise, target_noise, noise_clip]
-      not: {required: [target_delay]}   # TD3: the targets follow the actor (policy_delay)
-    else: {required: [policy_delay, target_delay, ensemble_size, alpha_lr, init_alpha, log_std_bounds, ucb_eta, bellman_temperature]}
+      properties:
+        target_delay: {$ref: "#/$defs/absent"}
+        ensemble_size: {$ref: "#/$defs/absent"}
+        alpha_lr: {$ref: "#/$defs/absent"}
+        init_alpha: {$ref: "#/$defs/absent"}
+        log_std_bounds: {$ref: "#/$defs/absent"}
+        ucb_eta: {$ref: "#/$defs/absent"}
+        bellman_temperature: {$ref: "#/$defs/absent"}
+    else:  # the sunrise family: no TD3 exploration noise or target smoothing, which it would ignore
+      required: [policy_delay, target_delay, ensemble_size, alpha_lr, init_alpha, log_std_bounds, ucb_eta, bellman_temperature]
+      properties: {explore_noise: {$ref: "#/$defs/absent"}, target_noise: {$ref: "#/$defs/absent"},
+                   noise_clip: {$ref: "#/$defs/absent"}}
+  agent:  # what an agent is built from: agent_defaults merged with its algorithms entry
+    allOf:
+      - {$ref: "#/$defs/algorithm"}
+      - {required: [gamma, tau, policy_delay]}
   case:
     type: object
     additionalProperties: false
@@ -111,8 +138,8 @@ properties:
     additionalProperties: false
     required: [device, precision, threads]
     properties:
-      device: {enum: [auto, cpu, cuda]}
-      precision: {enum: [fp32, bf16]}
+      device: {$ref: "#/$defs/device"}
+      precision: {$ref: "#/$defs/precision"}
       threads: {$ref: "#/$defs/posint"}
   envs:
     type: object
