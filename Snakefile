@@ -21,7 +21,9 @@ CFG = hc.resolve(dict(config), check_schema=not checked)
 if not checked:
     for problem in hc.other_scale_problems(dict(config), CFG["scale"]):
         print(f"WARNING (a scale this run does not use): {problem}", file=sys.stderr)
-    hc.check(CFG)
+    from hypember import jobs
+
+    jobs.preflight(CFG)  # builds every env, agent and reference controller once
     os.environ[CHECKED] = DIGEST
 R = f"results/{CFG['scale']}"
 
@@ -40,7 +42,7 @@ rule all:
         # date and run nothing.
         rules.merge_training.input,
         rules.merge_robustness.input,
-        [CASE.format(env=env, algo=algo) for env in ENVS for algo in CFG["cases"][env]["algos"] + REFS],
+        [result("cases", env=env, algo=algo) for env in ENVS for algo in CFG["cases"][env]["algos"] + REFS],
         rules.fig_training.output,
         rules.fig_robustness.output,
         rules.fig_cases.output,

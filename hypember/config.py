@@ -9,15 +9,14 @@ change reruns exactly the jobs that read it.
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 from pathlib import Path
 
 import yaml
 
-from hypember import schema
+from hypember import schema, selections as sel
+from hypember.digest import digest  # noqa: F401  (hc.digest: the Snakefile's and the rules')
 
-SELECTION_MEAN = "mean"
 
 
 class ConfigError(ValueError):
@@ -124,50 +123,6 @@ def load(path: str | Path = "config.yaml", scale: str | None = None) -> dict:
     return resolve(yaml.safe_load(path.read_text()), scale)
 
 
-def check(config: dict) -> None:
-    """What the schema cannot see, checked by the code that will use it, before any job starts:
-    every algorithm's hyperparameters are validated, every environment is built with its training
-    and its evaluation kwargs (all of its constructor arguments given), every fixed case's
-    reset options are tried on its environment, and every reference controller is built for
-    every environment."""
-    import gymnasium as gym
-
-    import hypember  # noqa: F401  (registers the ids)
-    from hypember import controllers
-    from hypember.agents.common import validate_hparams
-    from hypember.envs import constructor_args, make_vec
-
-    for algo in config["algorithms"]:
-        try:
-            validate_hparams(algo, agent_hparams(config, algo, seed=0))
-        except ValueError as err:
-            raise ConfigError(f"config key 'algorithms.{algo}': {err}") from err
-    for name, env in config["envs"].items():
-        missing = [p for p in constructor_args(name) if p not in env["kwargs"]]
-        if missing:  # the constructor's defaults are for the Python API, never a silent fallback
-            raise ConfigError(f"config key 'envs.{name}.kwargs': missing {missing}")
-        for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", eval_env_kwargs(config, name))):
-            try:
-                built = gym.make(env["id"], **kwargs)
-            except (TypeError, ValueError) as err:
-                raise ConfigError(f"config key 'envs.{name}.{key}': {err}") from err
-            try:  # the fixed case's reset options, tried as its job uses them
-                if key == "eval_kwargs" and name in config["cases"]:
-                    reset = dict(config["cases"][name]["reset"])
-                    built.reset(seed=reset.pop("seed"), options=reset)
-            except (TypeError, ValueError) as err:
-                raise ConfigError(f"config key 'cases.{name}.reset': {err}") from err
-            finally:
-                built.close()
-    for ref in references(config):  # after the envs: a reference is built for each of them
-        for name in config["envs"]:
-            space = make_vec(name, 1, **eval_env_kwargs(config, name)).single_action_space
-            try:
-                controllers.make(ref, name, space, **reference(config, ref, name)["settings"])
-            except ValueError as err:
-                raise ConfigError(f"config key 'references.{ref}': {err}") from err
-
-
 def is_ensemble(config: dict, algo: str) -> bool:
     """An ensemble agent (UA selections, Q std), as its class says; a reference controller is none."""
     from hypember import agents
@@ -178,13 +133,13 @@ def is_ensemble(config: dict, algo: str) -> bool:
 def selections(config: dict, algo: str) -> list[str]:
     """Evaluation action selections: the deterministic actor, plus UA for the ensembles."""
     if not is_ensemble(config, algo):
-        return [SELECTION_MEAN]
-    return [SELECTION_MEAN] + [ua_name(lam) for lam in config["robustness"]["lambdas"]]
+        return [sel.MEAN]
+    return [sel.MEAN] + [sel.ua(lam) for lam in config["robustness"]["lambdas"]]
 
 
 def training_selections(config: dict, algo: str) -> list[str]:
     """Selections evaluated during training: mean, and an ensemble's headline selection."""
-    return list(dict.fromkeys([SELECTION_MEAN, headline_selection(config, algo)]))
+    return list(dict.fromkeys([sel.MEAN, headline_selection(config, algo)]))
 
 
 def references(config: dict) -> list[str]:
@@ -197,15 +152,11 @@ def reference(config: dict, name: str, env: str) -> dict:
     return {"name": name, "settings": dict(config["references"][name].get(env, {}))}
 
 
-def ua_name(lam: float) -> str:
-    return f"ua_{lam:g}"
-
-
 def headline_selection(config: dict, algo: str) -> str:
     """The selection an agent is shown with: HypEMBER's UA at the headline lambda, else mean."""
     if algo != "hypember":
-        return SELECTION_MEAN
-    return ua_name(config["robustness"]["headline_lambda"])
+        return sel.MEAN
+    return sel.ua(config["robustness"]["headline_lambda"])
 
 
 def agent_hparams(config: dict, algo: str, seed: int) -> dict:
@@ -232,7 +183,7 @@ def reference_eval_job(config: dict, env: str, name: str) -> dict:
     training = config["training"]
     return {"scale": config["scale"], "env": env, "algo": name, "seeds": training["seeds"],
             "eval_episodes": training["eval_episodes"], "eval_seed": training["eval_seed"],
-            "eval_env_kwargs": eval_env_kwargs(config, env), "eval_selections": [SELECTION_MEAN],
+            "eval_env_kwargs": eval_env_kwargs(config, env), "eval_selections": [sel.MEAN],
             "reference": reference(config, name, env)}
 
 
@@ -266,11 +217,6 @@ def case_job(config: dict, env: str, algo: str) -> dict:
     if algo in config["references"]:
         job["reference"] = reference(config, algo, env)
     return job
-
-
-def digest(obj) -> str:
-    """A short stable hash of a JSON-able object (for params: and provenance)."""
-    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def notebook_code_hash(path: str | Path) -> str:

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 import xarray as xr
 
-from hypember import config as config_lib
+from hypember.digest import digest
 
 ENGINE = "h5netcdf"
 ROOT = Path(__file__).resolve().parents[1]
@@ -120,7 +120,7 @@ def version() -> str:
 
 def config_hash(config) -> str:
     """First 16 hex digits of the sha256 of the sorted-key JSON of `config` (= config.digest)."""
-    return config_lib.digest(config)
+    return digest(config)
 
 
 def provenance(config=None, *, scale=None, device=None, wall_time_s=None) -> dict:

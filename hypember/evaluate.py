@@ -16,18 +16,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from hypember.selections import act_kwargs
 from hypember.envs import make_vec
 from hypember.envs.gyre import vorticity
 from hypember.envs.perturb import gyre_obs_scale, perturb, scenario_levels
-
-
-def parse_selection(selection: str) -> dict:
-    """"mean" -> act(mode="mean"); "ua_<lam>" -> act(mode="ua", lam=lam)."""
-    if selection == "mean":
-        return {"mode": "mean"}
-    if selection.startswith("ua_"):
-        return {"mode": "ua", "lam": float(selection[3:])}
-    raise ValueError(f"selection={selection!r} is invalid: must be 'mean' or 'ua_<lambda>'")
 
 
 def episode_options(env_name, env_kwargs, *, episodes, seed):
@@ -41,7 +33,7 @@ def episode_options(env_name, env_kwargs, *, episodes, seed):
 
 
 def _act(agent, obs, selection):
-    return agent.act(obs, **parse_selection(selection))
+    return agent.act(obs, **act_kwargs(selection))
 
 
 def sweep(agent, env_name, env_kwargs, *, scenario, levels, selections, episodes, seed,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hypember import stats
+from hypember import selections, stats
 from hypember.controllers import REFERENCES
 
 AGENT_LABELS = {"td3": "TD3", "hyperl": "HypeRL", "polyl0_td3": "PolyL0-TD3", "sunrise": "SUNRISE",
@@ -60,11 +60,11 @@ def references(ds) -> list:
 
 def shown_selections(algo: str, shown: dict) -> list:
     """The selections an agent is drawn with: mean, and its shown one (HypEMBER's UA) besides."""
-    return list(dict.fromkeys(["mean", shown.get(algo, "mean")]))
+    return list(dict.fromkeys([selections.MEAN, shown.get(algo, selections.MEAN)]))
 
 
 def curve_name(algo: str, selection: str) -> str:
-    return label(algo) + ("-UA" if selection != "mean" else "")
+    return label(algo) + ("-UA" if selections.is_ua(selection) else "")
 
 
 def one_evaluation(da):

@@ -1,6 +1,7 @@
-"""The pipeline's jobs as functions: a job notebook is its parameters, one call and a plot.
+"""The pipeline's jobs as functions: a job notebook is its parameters, one call and a plot; and
+the pre-flight check of a config (`preflight`), which builds what the jobs will build.
 
-Each takes the job's slice of config.yaml (`hypember.config.train_job`, `sweep_job`, `case_job`,
+Each job takes the job's slice of config.yaml (`hypember.config.train_job`, `sweep_job`, `case_job`,
 `reference_eval_job`) and its file paths, writes its result through `hypember.cube.write` and
 returns it. A job of a reference controller (its slice has a `reference` entry) needs no model.
 """
@@ -13,7 +14,8 @@ import gymnasium as gym
 import xarray as xr
 
 from hypember import agents, controllers, cube, evaluate, train
-from hypember.envs import make_vec
+from hypember import config as hc
+from hypember.envs import constructor_args, make_vec
 
 
 def policy(job: dict, model=None):
@@ -100,3 +102,40 @@ def case(job: dict, model, output) -> xr.Dataset:
     ds = ds.expand_dims(algo=[job["algo"]])
     cube.write(ds, output, config=job, title=f"hypember fixed case ({job['env']})")
     return ds
+
+
+def preflight(config: dict) -> None:
+    """What the schema cannot see, checked by the code that will use it, before any job starts:
+    every algorithm's hyperparameters are validated, every environment is built with its training
+    and its evaluation kwargs (all of its constructor arguments given), every fixed case's
+    reset options are tried on its environment, and every reference controller is built for
+    every environment."""
+    for algo in config["algorithms"]:
+        try:
+            agents.validate_hparams(algo, hc.agent_hparams(config, algo, seed=0))
+        except ValueError as err:
+            raise hc.ConfigError(f"config key 'algorithms.{algo}': {err}") from err
+    for name, env in config["envs"].items():
+        missing = [p for p in constructor_args(name) if p not in env["kwargs"]]
+        if missing:  # the constructor's defaults are for the Python API, never a silent fallback
+            raise hc.ConfigError(f"config key 'envs.{name}.kwargs': missing {missing}")
+        for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", hc.eval_env_kwargs(config, name))):
+            try:
+                built = gym.make(env["id"], **kwargs)
+            except (TypeError, ValueError) as err:
+                raise hc.ConfigError(f"config key 'envs.{name}.{key}': {err}") from err
+            try:  # the fixed case's reset options, tried as its job uses them
+                if key == "eval_kwargs" and name in config["cases"]:
+                    reset = dict(config["cases"][name]["reset"])
+                    built.reset(seed=reset.pop("seed"), options=reset)
+            except (TypeError, ValueError) as err:
+                raise hc.ConfigError(f"config key 'cases.{name}.reset': {err}") from err
+            finally:
+                built.close()
+    for ref in hc.references(config):  # after the envs: a reference is built for each of them
+        for name in config["envs"]:
+            space = make_vec(name, 1, **hc.eval_env_kwargs(config, name)).single_action_space
+            try:
+                controllers.make(ref, name, space, **hc.reference(config, ref, name)["settings"])
+            except ValueError as err:
+                raise hc.ConfigError(f"config key 'references.{ref}': {err}") from err

@@ -5,7 +5,7 @@ import json
 import pytest
 import yaml
 
-from hypember import config as hc
+from hypember import config as hc, jobs
 
 
 @pytest.fixture(scope="module")
@@ -94,14 +94,14 @@ def test_what_only_the_code_can_check_is_checked_before_any_job(raw, change, key
     bad = copy.deepcopy(raw)
     change(bad)
     with pytest.raises(hc.ConfigError) as info:
-        hc.check(hc.resolve(bad))
+        jobs.preflight(hc.resolve(bad))
     assert f"'{key}'" in str(info.value) and words in str(info.value)
 
 
 # Values at and past the limits of each kind of key, with the expected verdict: the schema
 # (config.yaml) and the agents' own checks (hypember.agents.make) must both give it. What only
 # the agents check (log_std_bounds and stretch ordered, finite numbers, the network types an
-# agent allows) is left to hc.check, which runs them before any job.
+# agent allows) is left to jobs.preflight, which runs them before any job.
 LIMITS = [
     ("td3", ("actor_lr",), 1.0, True), ("td3", ("actor_lr",), 1.5, False),
     ("td3", ("critic_lr",), 0.0, False), ("td3", ("gamma",), 1.0, True), ("td3", ("tau",), 0.0, False),
@@ -154,7 +154,7 @@ def test_wrong_family_is_rejected_before_any_job(raw):
     bad = copy.deepcopy(raw)  # complete and consistent, but not what the name td3 means
     bad["algorithms"]["td3"] = copy.deepcopy(raw["algorithms"]["sunrise"])
     with pytest.raises(hc.ConfigError) as info:
-        hc.check(hc.resolve(bad))
+        jobs.preflight(hc.resolve(bad))
     assert "'algorithms.td3'" in str(info.value) and "'family' must be 'td3'" in str(info.value)
 
 

@@ -9,7 +9,7 @@ import xarray as xr
 import yaml
 
 import hypember  # noqa: F401  (registers the envs)
-from hypember import agents, evaluate
+from hypember import agents, evaluate, selections
 from hypember.envs import make_vec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,10 +107,11 @@ def test_terminated_envs_are_masked():
 
 
 def test_selection_names():
-    assert evaluate.parse_selection("mean") == {"mode": "mean"}
-    assert evaluate.parse_selection("ua_0.25") == {"mode": "ua", "lam": 0.25}
-    with pytest.raises(ValueError, match="selection"):
-        evaluate.parse_selection("ucb")
+    assert selections.act_kwargs("mean") == {"mode": "mean"}
+    assert selections.act_kwargs(selections.ua(0.25)) == {"mode": "ua", "lam": 0.25}
+    for bad in ("ucb", "ua_x"):
+        with pytest.raises(ValueError, match="selection"):
+            selections.act_kwargs(bad)
     td3 = make_agent("td3", "hypember/DoubleGyre-v0", **GYRE)
     with pytest.raises(ValueError, match="ua"):
         evaluate.sweep(td3, "gyre", GYRE, scenario="measurement", levels=[0.0], selections=["ua_0.25"],

@@ -2,15 +2,12 @@
 
 
 def case_model(wildcards):
-    return f"{R}/train/{wildcards.env}/{wildcards.algo}/seed{SEEDS[0]}.pt"
-
-
-CASE = f"{R}/cases/{{env}}/{{algo}}.nc"
+    return result("train", "pt", env=wildcards.env, algo=wildcards.algo, seed=SEEDS[0])
 
 
 def case_parameters(wildcards):
     job = hc.case_job(CFG, wildcards.env, wildcards.algo)
-    return parameters(job=job, model=case_model(wildcards), output=CASE.format(**wildcards))
+    return parameters(job=job, model=case_model(wildcards), output=result("cases", **wildcards))
 
 
 rule cases:
@@ -18,12 +15,12 @@ rule cases:
         notebook=ancient("notebooks/cases.ipynb"),
         model=case_model,
     output:
-        CASE,
+        result("cases"),
     log:
-        notebook=f"{R}/logs/cases/{{env}}/{{algo}}.ipynb",
-        text=f"{R}/logs/cases/{{env}}/{{algo}}.log",
+        notebook=job_log("cases", "notebook"),
+        text=job_log("cases", "text"),
     benchmark:
-        f"{R}/benchmarks/cases/{{env}}/{{algo}}.tsv"
+        job_benchmark("cases")
     params:
         papermill=case_parameters,
         code=code_hash("notebooks/cases.ipynb"),
@@ -34,10 +31,7 @@ rule cases:
 
 def reference_case_parameters(wildcards):
     job = hc.case_job(CFG, wildcards.env, wildcards.ref)
-    return parameters(job=job, model=None, output=REFERENCE_CASE.format(**wildcards))
-
-
-REFERENCE_CASE = f"{R}/cases/{{env}}/{{ref}}.nc"
+    return parameters(job=job, model=None, output=result("case_reference", **wildcards))
 
 
 rule case_reference:
@@ -45,10 +39,10 @@ rule case_reference:
     input:
         notebook=ancient("notebooks/cases.ipynb"),
     output:
-        REFERENCE_CASE,
+        result("case_reference"),
     log:
-        notebook=f"{R}/logs/cases/{{env}}/{{ref}}.ipynb",
-        text=f"{R}/logs/cases/{{env}}/{{ref}}.log",
+        notebook=job_log("case_reference", "notebook"),
+        text=job_log("case_reference", "text"),
     params:
         papermill=reference_case_parameters,
         code=code_hash("notebooks/cases.ipynb"),
@@ -59,9 +53,9 @@ rule case_reference:
 
 rule merge_cases:
     input:
-        lambda w: expand(f"{R}/cases/{w.env}/{{algo}}.nc", algo=CFG["cases"][w.env]["algos"] + REFS),
+        lambda w: [result("cases", env=w.env, algo=a) for a in CFG["cases"][w.env]["algos"] + REFS],
     output:
-        f"{R}/cubes/cases_{{env}}.nc"  # CUBES["cases_<env>"],
+        f"{R}/cubes/cases_{{env}}.nc"  # CUBES["cases_<env>"]
     run:
         from hypember import cube
 

@@ -17,7 +17,44 @@ onstart:
             rule.restart_times = max(1, workflow.execution_settings.retries)
 
 
+# Every path of a run, once. A job's stem gives its result (.nc; a trained model .pt beside it),
+# its executed notebook and text log under logs/ and its benchmark under benchmarks/.
+STEMS = {
+    "train": "train/{env}/{algo}/seed{seed}",
+    "eval_reference": "train/{env}/{ref}/eval",
+    "sweep": "sweep/{env}/{algo}/seed{seed}_{scenario}",
+    "sweep_reference": "sweep/{env}/{ref}/{scenario}",
+    "cases": "cases/{env}/{algo}",
+    "case_reference": "cases/{env}/{ref}",
+}
+# A training job's checkpoint lives outside its declared outputs (Snakemake deletes those on a
+# failure) and is named by the job's config hash, so a changed config never resumes a stale run.
+CHECKPOINT = R + "/checkpoints/{env}/{algo}/seed{seed}-{digest}.pt"
 CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f"cases_{e}" for e in ENVS))}
+FIG, TAB = f"{R}/figures", f"{R}/tables"
+
+
+def result(kind, ext="nc", **wildcards):
+    """The result of a job of `kind` (a pattern, or with `wildcards` given, one file)."""
+    path = f"{R}/{STEMS[kind]}.{ext}"
+    return path.format(**wildcards) if wildcards else path
+
+
+def job_log(kind, what):
+    """A job's executed notebook (`what` "notebook") or its text log ("text")."""
+    ext = "ipynb" if what == "notebook" else "log"
+    return f"{R}/logs/{STEMS[kind]}.{ext}"
+
+
+def job_benchmark(kind):
+    return f"{R}/benchmarks/{STEMS[kind]}.tsv"
+
+
+def figure_log(name, what):
+    """A figure notebook's executed copy (`what` "notebook") or its text log ("text")."""
+    if what == "notebook":
+        return f"{R}/notebooks/{name}.ipynb"
+    return f"{R}/logs/figures/{name}.log"
 
 wildcard_constraints:
     env="|".join(ENVS),

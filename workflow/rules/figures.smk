@@ -1,8 +1,6 @@
 # Figure notebooks: read the merged cubes, write results/<scale>/figures and tables.
-FIG = f"{R}/figures"
-TAB = f"{R}/tables"
 CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
-ENSEMBLES = [a for a in ALGOS if CFG["algorithms"][a]["family"] == "sunrise"]
+ENSEMBLES = [a for a in ALGOS if hc.is_ensemble(CFG, a)]
 # `snakemake --report report.html`: every figure and table is marked with report(), a caption
 # from workflow/report/ (a caption's path is relative to this file), the paper item it reproduces
 # as the category and the environment as the subcategory.
@@ -30,8 +28,8 @@ rule fig_training:
                 subcategory=ENV_TITLES.get(env, env))
          for env in ENVS],
     log:
-        notebook=f"{R}/notebooks/fig_training.ipynb",
-        text=f"{R}/logs/figures/fig_training.log",
+        notebook=figure_log("fig_training", "notebook"),
+        text=figure_log("fig_training", "text"),
     params:
         papermill=figure_parameters(training=CUBES["training"],
                                     last_fraction=CFG["report"]["training_reward_last"],
@@ -59,8 +57,8 @@ rule fig_robustness:
         report(f"{TAB}/lambda_ablation.csv", caption=CAPTION.format("lambda_ablation_table"),
                category="5. Lambda ablation (Appendix D)", subcategory=BOTH) if ENSEMBLES else [],
     log:
-        notebook=f"{R}/notebooks/fig_robustness.ipynb",
-        text=f"{R}/logs/figures/fig_robustness.log",
+        notebook=figure_log("fig_robustness", "notebook"),
+        text=figure_log("fig_robustness", "text"),
     params:
         papermill=figure_parameters(robustness=CUBES["robustness"],
                                     shown={a: hc.headline_selection(CFG, a) for a in ALGOS}),
@@ -87,8 +85,8 @@ rule fig_cases:
                 category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES.get(env, env))
          for env in ENVS],
     log:
-        notebook=f"{R}/notebooks/fig_cases.ipynb",
-        text=f"{R}/logs/figures/fig_cases.log",
+        notebook=figure_log("fig_cases", "notebook"),
+        text=figure_log("fig_cases", "text"),
     params:
         papermill=figure_parameters(cases_ks=CUBES["cases_ks"], cases_gyre=CUBES["cases_gyre"],
                                     gyre_case={k: v for k, v in CFG["cases"]["gyre"]["reset"].items() if k != "seed"},
@@ -107,8 +105,8 @@ rule hyperparameters:
         report([f"{TAB}/hyperparameters.md", f"{TAB}/hyperparameters.csv"], caption=CAPTION.format("hyperparameters"),
                category="6. Hyperparameters (Appendix C)", subcategory="all agents"),
     log:
-        notebook=f"{R}/notebooks/hyperparameters.ipynb",
-        text=f"{R}/logs/figures/hyperparameters.log",
+        notebook=figure_log("hyperparameters", "notebook"),
+        text=figure_log("hyperparameters", "text"),
     params:
         papermill=parameters(scale=CFG["scale"], tables=TAB,
                              config={k: CFG[k] for k in ("training", "agent_defaults", "algorithms")}),

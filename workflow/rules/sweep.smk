@@ -4,24 +4,20 @@
 
 def sweep_parameters(wildcards):
     job = hc.sweep_job(CFG, wildcards.env, wildcards.algo, int(wildcards.seed), wildcards.scenario)
-    return parameters(job=job, model=TRAIN.format(**wildcards) + ".pt",
-                      output=SWEEP.format(**wildcards))
-
-
-SWEEP = f"{R}/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.nc"
+    return parameters(job=job, model=result("train", "pt", **wildcards), output=result("sweep", **wildcards))
 
 
 rule sweep:
     input:
         notebook=ancient("notebooks/sweep.ipynb"),
-        model=f"{TRAIN}.pt",
+        model=result("train", "pt"),
     output:
-        SWEEP,
+        result("sweep"),
     log:
-        notebook=f"{R}/logs/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.ipynb",
-        text=f"{R}/logs/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.log",
+        notebook=job_log("sweep", "notebook"),
+        text=job_log("sweep", "text"),
     benchmark:
-        f"{R}/benchmarks/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.tsv"
+        job_benchmark("sweep")
     params:
         papermill=sweep_parameters,
         code=code_hash("notebooks/sweep.ipynb"),
@@ -30,12 +26,9 @@ rule sweep:
         PAPERMILL
 
 
-REFERENCE_SWEEP = f"{R}/sweep/{{env}}/{{ref}}/{{scenario}}.nc"
-
-
 def reference_sweep_parameters(wildcards):
     job = hc.sweep_job(CFG, wildcards.env, wildcards.ref, SEEDS, wildcards.scenario)
-    return parameters(job=job, model=None, output=REFERENCE_SWEEP.format(**wildcards))
+    return parameters(job=job, model=None, output=result("sweep_reference", **wildcards))
 
 
 rule sweep_reference:
@@ -43,12 +36,12 @@ rule sweep_reference:
     input:
         notebook=ancient("notebooks/sweep.ipynb"),
     output:
-        REFERENCE_SWEEP,
+        result("sweep_reference"),
     log:
-        notebook=f"{R}/logs/sweep/{{env}}/{{ref}}/{{scenario}}.ipynb",
-        text=f"{R}/logs/sweep/{{env}}/{{ref}}/{{scenario}}.log",
+        notebook=job_log("sweep_reference", "notebook"),
+        text=job_log("sweep_reference", "text"),
     benchmark:
-        f"{R}/benchmarks/sweep/{{env}}/{{ref}}/{{scenario}}.tsv"
+        job_benchmark("sweep_reference")
     params:
         papermill=reference_sweep_parameters,
         code=code_hash("notebooks/sweep.ipynb"),
@@ -59,9 +52,8 @@ rule sweep_reference:
 
 rule merge_robustness:
     input:
-        expand(f"{R}/sweep/{{env}}/{{algo}}/seed{{seed}}_{{scenario}}.nc",
-               env=ENVS, algo=ALGOS, seed=SEEDS, scenario=SCENARIOS),
-        expand(REFERENCE_SWEEP, env=ENVS, ref=REFS, scenario=SCENARIOS),
+        expand(result("sweep"), env=ENVS, algo=ALGOS, seed=SEEDS, scenario=SCENARIOS),
+        expand(result("sweep_reference"), env=ENVS, ref=REFS, scenario=SCENARIOS),
     output:
         CUBES["robustness"],
     run:

@@ -1,30 +1,25 @@
 # One training run per algorithm x environment x seed.
 
 
-TRAIN = f"{R}/train/{{env}}/{{algo}}/seed{{seed}}"
-
-
 def train_parameters(wildcards):
     # a function of the wildcards only: Snakemake records such params and reruns when they change
     job = hc.train_job(CFG, wildcards.env, wildcards.algo, int(wildcards.seed))
-    run = TRAIN.format(**wildcards)
-    # The checkpoint lives outside the declared outputs (Snakemake deletes those on failure) and
-    # is named by the job's config hash, so a changed config never resumes a stale run.
-    resume_from = f"{R}/checkpoints/{wildcards.env}/{wildcards.algo}/seed{wildcards.seed}-{hc.digest(job)}.pt"
-    return parameters(job=job, curve=f"{run}.nc", model=f"{run}.pt", checkpoint=resume_from)
+    resume_from = CHECKPOINT.format(**wildcards, digest=hc.digest(job))
+    files = {"curve": result("train", **wildcards), "model": result("train", "pt", **wildcards)}
+    return parameters(job=job, **files, checkpoint=resume_from)  # (a line may not start "checkpoint")
 
 
 rule train:
     input:
         notebook=ancient("notebooks/train.ipynb"),
     output:
-        curve=f"{TRAIN}.nc",
-        model=f"{TRAIN}.pt",
+        curve=result("train"),
+        model=result("train", "pt"),
     log:
-        notebook=f"{R}/logs/train/{{env}}/{{algo}}/seed{{seed}}.ipynb",
-        text=f"{R}/logs/train/{{env}}/{{algo}}/seed{{seed}}.log",
+        notebook=job_log("train", "notebook"),
+        text=job_log("train", "text"),
     benchmark:
-        f"{R}/benchmarks/train/{{env}}/{{algo}}/seed{{seed}}.tsv"
+        job_benchmark("train")
     params:
         papermill=train_parameters,
         code=code_hash("notebooks/train.ipynb"),
@@ -33,13 +28,10 @@ rule train:
         PAPERMILL
 
 
-REFERENCE_EVAL = f"{R}/train/{{env}}/{{ref}}/eval.nc"
-
-
 rule eval_reference:
     # a reference controller on the training evaluation episodes: the training figure's lines
     output:
-        REFERENCE_EVAL,
+        result("eval_reference"),
     params:
         # as sorted YAML, like the notebooks' parameters: a dict's key order is no change
         job=lambda w: parameters(job=hc.reference_eval_job(CFG, w.env, w.ref)),
@@ -52,8 +44,8 @@ rule eval_reference:
 
 rule merge_training:
     input:
-        expand(f"{R}/train/{{env}}/{{algo}}/seed{{seed}}.nc", env=ENVS, algo=ALGOS, seed=SEEDS),
-        expand(REFERENCE_EVAL, env=ENVS, ref=REFS),
+        expand(result("train"), env=ENVS, algo=ALGOS, seed=SEEDS),
+        expand(result("eval_reference"), env=ENVS, ref=REFS),
     output:
         CUBES["training"],
     run:

@@ -19,7 +19,7 @@ import os
 import numpy as np
 import xarray as xr
 
-from hypember import config as hc
+from hypember import config as hc, selections
 from hypember.figures import ENV_LABELS, in_order, is_reference, label, training_reward
 from hypember.stats import iqm, stratified_bootstrap
 
@@ -132,7 +132,7 @@ class Report:
         print()
 
     def robustness(self):
-        headline = hc.ua_name(self.config["robustness"]["headline_lambda"])
+        headline = selections.ua(self.config["robustness"]["headline_lambda"])
         print(f"### Robustness: mean return over seeds x episodes per level (HypEMBER with {headline}, "
               "the others mean)\n")
         for env in self.rob["env"].values:
@@ -170,7 +170,7 @@ class Report:
                           f"{fmt(d)} ({verdict(d)})")
                 if "hypember" in self.agents:
                     for sel in self.rob["selection"].values:
-                        if sel != "mean":
+                        if selections.is_ua(sel):
                             d = ret("hypember", noisy, sel) - ret("hypember", noisy, "mean")
                             print(f"- {env}, {scenario}: HypEMBER {sel} minus its mean action (paired: "
                                   f"same seeds, episodes and noise), levels {pct(noisy)} %: {fmt(d)} ({verdict(d)})")
