@@ -42,7 +42,7 @@ rule all:
         # date and run nothing.
         rules.merge_training.input,
         rules.merge_robustness.input,
-        [result("cases", env=env, algo=algo) for env in ENVS for algo in CFG["cases"][env]["algos"] + REFS],
+        [result("cases", env=env, algo=algo) for env in CASE_ENVS for algo in CFG["cases"][env]["algos"] + REFS],
         rules.fig_training.output,
         rules.fig_robustness.output,
         rules.fig_cases.output,

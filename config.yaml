@@ -8,9 +8,12 @@ runtime:
   precision: fp32     # fp32 | bf16 (bfloat16 autocast of the networks)
   threads: 1          # torch threads per job (rules run with threads: 1)
 
+# Each environment is one class, which declares its gymnasium id, its noise and misspecification,
+# its classical controller and its fixed-case figure (hypember.envs.EnvSpec); a new one is its
+# class here, its kwargs, and an entry in each per-environment map below.
 envs:
   ks:
-    id: hypember/KS-v0
+    class: hypember.envs.ks:KSVecEnv
     kwargs:
       L: 22.0
       n_grid: 64
@@ -31,7 +34,7 @@ envs:
       mu_range: [-0.25, 0.25]
     eval_kwargs: {mu_sampling: uniform, max_steps: 999}   # evaluation: mu ~ U(mu_range), full episodes
   gyre:
-    id: hypember/DoubleGyre-v0
+    class: hypember.envs.gyre:GyreVecEnv
     kwargs:
       A: 0.1
       dt: 0.1

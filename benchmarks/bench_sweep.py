@@ -28,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 from hypember import agents, cube, evaluate  # noqa: E402
 from hypember import config as hc  # noqa: E402
+from hypember.envs import vec_class  # noqa: E402
 from hypember.envs.perturb import scenario_levels  # noqa: E402
 
 SCENARIO = "measurement"
@@ -49,7 +50,7 @@ def one_at_a_time(agent, job, pinned, cells):
 
 def measure(config, env_name, algo, sample):
     job = hc.sweep_job(config, env_name, algo, 0, SCENARIO)
-    env = gym.make(config["envs"][env_name]["id"], **job["env_kwargs"])
+    env = gym.make(vec_class(env_name).gym_id, **job["env_kwargs"])
     agent = agents.make(algo, env.observation_space, env.action_space,
                         **hc.agent_hparams(config, algo, seed=0))
     levels, selections, episodes = job["levels"], job["selections"], job["episodes"]

@@ -15,11 +15,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import gymnasium as gym  # noqa: E402
 
 from hypember import agents, config as hc, train  # noqa: E402
+from hypember.envs import vec_class  # noqa: E402
 
 
 def seconds_per_episode(config, env_name, algo, episodes):
     job = hc.train_job(config, env_name, algo, seed=0)
-    env = gym.make(job["env_id"], **job["env_kwargs"])
+    env = gym.make(vec_class(env_name).gym_id, **job["env_kwargs"])
     agent = agents.make(algo, env.observation_space, env.action_space, **job["agent"])
     run = dict(updates_per_episode=job["updates_per_episode"], batch_size=job["batch_size"],
                replay_size=job["replay_size"], seed=0, log_every=10**9)

@@ -63,6 +63,20 @@ def validate(config: dict, what: str = "config") -> None:
 
 def _consistency_errors(config: dict):
     """What one schema key cannot say about another, each naming its key."""
+    envs = set(config["envs"])
+    per_env = [("training", "episodes"), ("training", "updates_per_episode"), ("training", "eval_every")]
+    for section, key in per_env:
+        keys = set(config[section][key])
+        if keys != envs:
+            yield (f"config key '{section}.{key}': needs one entry per environment of envs "
+                   f"{sorted(envs)}" + (f", lacks {sorted(envs - keys)}" if envs - keys else "")
+                   + (f", has unknown {sorted(keys - envs)}" if keys - envs else ""))
+    for key, per in [("cases", config["cases"])] + [(f"references.{r}", v) for r, v in config["references"].items()]:
+        unknown = sorted(set(per) - envs)
+        if unknown:
+            yield f"config key '{key}': unknown environment(s) {unknown} (envs has {sorted(envs)})"
+    if any(set(config[section][key]) != envs for section, key in per_env):
+        return  # the checks below index the per-environment maps
     for env, case in config["cases"].items():
         missing = [a for a in case["algos"] if a not in config["algorithms"]]
         if missing:
@@ -170,7 +184,7 @@ def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
     per_env = ("episodes", "updates_per_episode", "eval_every")
     training = {k: v for k, v in config["training"].items() if k not in ("seeds", *per_env)}
     return {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
-            "env_id": config["envs"][env]["id"], "env_kwargs": config["envs"][env]["kwargs"],
+            "env_class": config["envs"][env]["class"], "env_kwargs": config["envs"][env]["kwargs"],
             **{k: config["training"][k][env] for k in per_env}, **training,
             "eval_env_kwargs": eval_env_kwargs(config, env),
             "eval_selections": training_selections(config, algo),
@@ -181,7 +195,8 @@ def reference_eval_job(config: dict, env: str, name: str) -> dict:
     """The slice of the config that a reference's evaluation on the training evaluation episodes
     depends on (the horizontal lines of the training figure)."""
     training = config["training"]
-    return {"scale": config["scale"], "env": env, "algo": name, "seeds": training["seeds"],
+    return {"scale": config["scale"], "env": env, "env_class": config["envs"][env]["class"],
+            "algo": name, "seeds": training["seeds"],
             "eval_episodes": training["eval_episodes"], "eval_seed": training["eval_seed"],
             "eval_env_kwargs": eval_env_kwargs(config, env), "eval_selections": [sel.MEAN],
             "reference": reference(config, name, env)}
@@ -197,8 +212,8 @@ def sweep_job(config: dict, env: str, algo: str, seed, scenario: str) -> dict:
     For a reference controller `seed` is the list of training seeds: it does not train, so one
     evaluation stands for every seed (broadcast over the cube's seed dimension)."""
     rob = config["robustness"]
-    job = {"scale": config["scale"], "env": env, "algo": algo, "seed": seed,
-           "scenario": scenario, "levels": rob["levels"], "episodes": rob["episodes"],
+    job = {"scale": config["scale"], "env": env, "env_class": config["envs"][env]["class"],
+           "algo": algo, "seed": seed, "scenario": scenario, "levels": rob["levels"], "episodes": rob["episodes"],
            "eval_seed": rob["seed"], "selections": selections(config, algo),
            "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
     if algo in config["references"]:
@@ -209,8 +224,8 @@ def sweep_job(config: dict, env: str, algo: str, seed, scenario: str) -> dict:
 def case_job(config: dict, env: str, algo: str) -> dict:
     """The slice of the config one fixed-case job depends on (first training seed's agent)."""
     case = config["cases"][env]
-    job = {"scale": config["scale"], "env": env, "algo": algo,
-           "seed": config["training"]["seeds"][0], **case,
+    job = {"scale": config["scale"], "env": env, "env_class": config["envs"][env]["class"],
+           "algo": algo, "seed": config["training"]["seeds"][0], **case,
            "selection": headline_selection(config, algo),
            "ensemble": is_ensemble(config, algo),
            "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}

@@ -20,11 +20,13 @@ $defs:
   env:
     type: object
     additionalProperties: false
-    required: [id, kwargs, eval_kwargs]
+    required: [class, kwargs, eval_kwargs]
     properties:
-      id: {type: string}
+      class: {type: string, pattern: "^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$"}   # module:Class, an EnvSpec
       kwargs: {type: object}       # checked by the environment's constructor
       eval_kwargs: {type: object}
+  name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}   # a wildcard and a file name
+  per_env_count: {type: object, propertyNames: {$ref: "#/$defs/name"}, additionalProperties: {$ref: "#/$defs/posint"}}
   # an agent's name is a wildcard and a file name; which names exist, hypember.agents.AGENTS says
   algo_name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
   device: {enum: [auto, cpu, cuda]}
@@ -141,13 +143,11 @@ properties:
       device: {$ref: "#/$defs/device"}
       precision: {$ref: "#/$defs/precision"}
       threads: {$ref: "#/$defs/posint"}
-  envs:
+  envs:   # one entry per environment (every per-environment map below has the same keys)
     type: object
-    additionalProperties: false
-    required: [ks, gyre]
-    properties:
-      ks: {$ref: "#/$defs/env"}
-      gyre: {$ref: "#/$defs/env"}
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties: {$ref: "#/$defs/env"}
   training:
     type: object
     additionalProperties: false
@@ -155,26 +155,17 @@ properties:
                eval_every, eval_episodes, eval_seed]
     properties:
       seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true}
-      episodes:
-        type: object
-        additionalProperties: false
-        required: [ks, gyre]
-        properties: {ks: {$ref: "#/$defs/posint"}, gyre: {$ref: "#/$defs/posint"}}
+      episodes: {$ref: "#/$defs/per_env_count"}
       warmup_episodes: {type: integer, minimum: 0}
       updates_per_episode:
         type: object
-        additionalProperties: false
-        required: [ks, gyre]
-        properties: {ks: {type: integer, minimum: 0}, gyre: {type: integer, minimum: 0}}
+        propertyNames: {$ref: "#/$defs/name"}
+        additionalProperties: {type: integer, minimum: 0}
       batch_size: {$ref: "#/$defs/posint"}
       replay_size: {$ref: "#/$defs/posint"}
       checkpoint_every: {$ref: "#/$defs/posint"}
       log_every: {$ref: "#/$defs/posint"}
-      eval_every:
-        type: object
-        additionalProperties: false
-        required: [ks, gyre]
-        properties: {ks: {$ref: "#/$defs/posint"}, gyre: {$ref: "#/$defs/posint"}}
+      eval_every: {$ref: "#/$defs/per_env_count"}
       eval_episodes: {$ref: "#/$defs/posint"}
       eval_seed: {type: integer, minimum: 0}
   agent_defaults:
@@ -194,14 +185,10 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      zero: {type: object, additionalProperties: false, properties: {ks: {const: {}}, gyre: {const: {}}}}
-      classical:
+      zero: {type: object, additionalProperties: {const: {}}}
+      classical:   # per environment: the settings its class's classical() takes (its classical_settings)
         type: object
-        additionalProperties: false
-        required: [ks, gyre]
-        properties:
-          ks: {type: object, additionalProperties: false, required: [gain], properties: {gain: {$ref: "#/$defs/nonneg"}}}
-          gyre: {type: object, additionalProperties: false, properties: {}}
+        additionalProperties: {type: object, additionalProperties: {$ref: "#/$defs/nonneg"}}
   robustness:
     type: object
     additionalProperties: false
@@ -217,16 +204,10 @@ properties:
       seed: {type: integer, minimum: 0}
       lambdas: {type: array, items: {$ref: "#/$defs/nonneg"}, minItems: 1, uniqueItems: true}
       headline_lambda: {$ref: "#/$defs/nonneg"}
-  cases:
+  cases:   # per environment (optional): its class's case_reset_keys say what reset must pin
     type: object
-    additionalProperties: false
-    required: [ks, gyre]
-    properties:
-      ks: {$ref: "#/$defs/case"}
-      gyre:  # the gyre's case and its Q map over the domain need all of these
-        allOf:
-          - {$ref: "#/$defs/case"}
-          - {properties: {reset: {required: [seed, mu, start, target]}}, required: [q_grid]}
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties: {$ref: "#/$defs/case"}
   report:
     type: object
     additionalProperties: false

@@ -4,9 +4,10 @@
     policy.act(obs, mode="mean")
 
 - ``zero``: no actuation.
-- ``classical``: the controller an engineer writes first. KS: proportional feedback on the
-  sensors, a = clip(-gain * sensors) to the action bounds (sensor i sits at actuator i). Gyre:
-  head for the observed target at full speed, a = (dx, dy) / |(dx, dy)|.
+- ``classical``: the controller an engineer writes first, which each environment declares
+  (``EnvSpec.classical``, its settings ``classical_settings``), clipped to the action bounds. KS:
+  proportional feedback on the sensors, a = -gain * sensors; gyre: head for the observed target
+  at full speed, a = (dx, dy) / |(dx, dy)|.
 
 They have the agents' ``act`` interface (numpy only, no training, no state), so the sweeps and the
 fixed cases run them like any agent. They see the same (perturbed) observations; misspecification
@@ -16,22 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hypember.envs import EnvSpec, vec_class
+
 REFERENCES = ("zero", "classical")  # the names on the cubes' algo coordinate
-
-
-def _proportional(obs, gain):
-    """KS: a = -gain * sensors (the observation is [sensors..., mu])."""
-    return -gain * obs[:, :-1]
-
-
-def _head_for_target(obs):
-    """Gyre: the unit vector towards the observed target (obs = [dx, dy, zeta, beta, omega])."""
-    d = obs[:, :2]
-    norm = np.linalg.norm(d, axis=1, keepdims=True)
-    return np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
-
-
-CLASSICAL = {"ks": (_proportional, ("gain",)), "gyre": (_head_for_target, ())}
 
 
 class Reference:
@@ -63,11 +51,12 @@ def make(name: str, env_name: str, action_space, **settings) -> Reference:
         raise ValueError(f"unknown reference controller {name!r}; choose one of {list(REFERENCES)}")
     if name == "zero":
         expected, law = (), None
-    elif env_name in CLASSICAL:
-        law, expected = CLASSICAL[env_name]
     else:
-        raise ValueError(f"reference 'classical' has no control law for env {env_name!r} "
-                         f"(known: {list(CLASSICAL)}); add one to hypember/controllers.py")
+        spec = vec_class(env_name)
+        if spec.classical is EnvSpec.classical:
+            raise ValueError(f"reference 'classical' has no control law for env {env_name!r}: "
+                             f"its class {spec.__name__} defines no classical()")
+        law, expected = spec.classical, spec.classical_settings
     if set(settings) != set(expected):
         raise ValueError(f"reference {name!r} on {env_name!r}: settings must be exactly {list(expected)}, "
                          f"got {sorted(settings)}")

@@ -12,13 +12,19 @@ import numpy as np
 
 from hypember import selections, stats
 from hypember.controllers import REFERENCES
+from hypember.envs import vec_class
 
 AGENT_LABELS = {"td3": "TD3", "hyperl": "HypeRL", "polyl0_td3": "PolyL0-TD3", "sunrise": "SUNRISE",
                 "hypember": "HypEMBER"}  # in the order of the paper's figures
 REFERENCE_LABELS = {"zero": "zero action", "classical": "classical"}
 # references are dashed and grey/black, never a colour an agent could have
 REFERENCE_STYLES = {"zero": {"color": "0.55", "ls": "--"}, "classical": {"color": "black", "ls": "--"}}
-ENV_LABELS = {"ks": "Kuramoto-Sivashinsky", "gyre": "double gyre"}
+def env_label(name: str) -> str:
+    """An environment's display name: its class's `label`, or the name if it is not registered."""
+    try:
+        return vec_class(name).label or name
+    except ValueError:
+        return name
 
 
 def label(algo: str) -> str:

@@ -15,12 +15,14 @@ import xarray as xr
 
 from hypember import agents, controllers, cube, evaluate, train
 from hypember import config as hc
-from hypember.envs import constructor_args, make_vec
+from hypember import envs
+from hypember.envs import constructor_args, make_vec, vec_class
 
 
 def policy(job: dict, model=None):
     """What acts in a sweep or case job: the reference controller the job names, else the trained
     agent in `model` (rebuilt for this machine's runtime)."""
+    envs.register(job["env"], job["env_class"])
     venv = make_vec(job["env"], 1, **job["env_kwargs"])
     if "reference" in job:
         ref = job["reference"]
@@ -30,13 +32,14 @@ def policy(job: dict, model=None):
 
 def evaluator(job: dict) -> evaluate.Evaluator:
     """The evaluation during training that `job` asks for (its own pinned episodes)."""
+    envs.register(job["env"], job["env_class"])
     return evaluate.Evaluator(job["env"], job["eval_env_kwargs"], episodes=job["eval_episodes"],
                               seed=job["eval_seed"], selections=job["eval_selections"])
 
 
 def train_run(job: dict, curve, model, checkpoint=None) -> xr.Dataset:
     """Train one agent (resuming from `checkpoint`), write its curve and model; the curve."""
-    env = gym.make(job["env_id"], **job["env_kwargs"])
+    env = gym.make(envs.register(job["env"], job["env_class"]).gym_id, **job["env_kwargs"])
     agent = agents.make(job["algo"], env.observation_space, env.action_space, **job["agent"])
     started = time.time()
     log = train.run(env, agent, episodes=job["episodes"], warmup_episodes=job["warmup_episodes"],
@@ -78,7 +81,8 @@ def sweep(job: dict, model, output) -> xr.Dataset:
 
 
 def case(job: dict, model, output) -> xr.Dataset:
-    """One agent on the fixed case of one env under every condition (and the gyre's Q map)."""
+    """One agent on the fixed case of one env under every condition (and, for an ensemble, the
+    env's `case_map`: the gyre's Q map)."""
     agent = policy(job, model)
     reset = dict(job["reset"])
     reset_seed = reset.pop("seed")
@@ -93,11 +97,8 @@ def case(job: dict, model, output) -> xr.Dataset:
     names = list(job["conditions"])
     ds = xr.concat([run_case(*job["conditions"][c]) for c in names], dim="condition", join="outer")
     ds = ds.assign_coords(condition=names)
-    if job["ensemble"] and "q_grid" in job:  # Fig. 14: Q mean / std over the gyre's domain
-        qmap = xr.concat([evaluate.q_map(agent, job["env_kwargs"], mu=reset["mu"], target=reset["target"],
-                                         t=0.0, measurement=p, noise_seed=job["noise_seed"],
-                                         grid=job["q_grid"]) for p in job["q_levels"]],
-                         dim="q_level").assign_coords(q_level=job["q_levels"])
+    qmap = vec_class(job["env"]).case_map(agent, job) if job["ensemble"] else None
+    if qmap is not None:  # Fig. 14: Q mean / std over the gyre's domain
         ds = ds.merge(qmap.rename({"x": "map_x", "y": "map_y", **{v: f"map_{v}" for v in qmap.data_vars}}))
     ds = ds.expand_dims(algo=[job["algo"]])
     cube.write(ds, output, config=job, title=f"hypember fixed case ({job['env']})")
@@ -106,27 +107,34 @@ def case(job: dict, model, output) -> xr.Dataset:
 
 def preflight(config: dict) -> None:
     """What the schema cannot see, checked by the code that will use it, before any job starts:
-    every algorithm's hyperparameters are validated, every environment is built with its training
-    and its evaluation kwargs (all of its constructor arguments given), every fixed case's
-    reset options are tried on its environment, and every reference controller is built for
-    every environment."""
+    every algorithm's hyperparameters are validated, every environment's class is registered and
+    built with its training and its evaluation kwargs (all of its constructor arguments given),
+    every fixed case's reset options are tried on its environment, and every reference controller
+    is built for every environment."""
     for algo in config["algorithms"]:
         try:
             agents.validate_hparams(algo, hc.agent_hparams(config, algo, seed=0))
         except ValueError as err:
             raise hc.ConfigError(f"config key 'algorithms.{algo}': {err}") from err
     for name, env in config["envs"].items():
+        try:
+            spec = envs.register(name, env["class"])
+        except (ImportError, ValueError) as err:
+            raise hc.ConfigError(f"config key 'envs.{name}.class': {err}") from err
         missing = [p for p in constructor_args(name) if p not in env["kwargs"]]
         if missing:  # the constructor's defaults are for the Python API, never a silent fallback
             raise hc.ConfigError(f"config key 'envs.{name}.kwargs': missing {missing}")
         for key, kwargs in (("kwargs", env["kwargs"]), ("eval_kwargs", hc.eval_env_kwargs(config, name))):
             try:
-                built = gym.make(env["id"], **kwargs)
+                built = gym.make(spec.gym_id, **kwargs)
             except (TypeError, ValueError) as err:
                 raise hc.ConfigError(f"config key 'envs.{name}.{key}': {err}") from err
             try:  # the fixed case's reset options, tried as its job uses them
                 if key == "eval_kwargs" and name in config["cases"]:
                     reset = dict(config["cases"][name]["reset"])
+                    unpinned = [k for k in spec.case_reset_keys if k not in reset]
+                    if unpinned:  # what its figure draws (the gyre's start and target)
+                        raise ValueError(f"needs {unpinned} pinned (its figure draws them)")
                     built.reset(seed=reset.pop("seed"), options=reset)
             except (TypeError, ValueError) as err:
                 raise hc.ConfigError(f"config key 'cases.{name}.reset': {err}") from err

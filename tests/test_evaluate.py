@@ -11,6 +11,7 @@ import yaml
 import hypember  # noqa: F401  (registers the envs)
 from hypember import agents, evaluate, selections
 from hypember.envs import make_vec
+from hypember.envs.gyre import q_map
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
@@ -145,9 +146,9 @@ def test_rollout_ks_field():
 
 def test_q_map(gyre_agent):
     kw = dict(mu=(0.19, 0.85), target=(1.09, 0.13), t=3.0, noise_seed=7, grid=5)
-    ds = evaluate.q_map(gyre_agent, GYRE, measurement=0.0, **kw)
+    ds = q_map(gyre_agent, GYRE, measurement=0.0, **kw)
     assert ds.q_mean.dims == ("y", "x") and ds.q_mean.shape == (5, 9)
     assert float(ds.x[-1]) == 2.0 and float(ds.y[-1]) == 1.0 and (ds.q_std >= 0).all()
-    noisy = evaluate.q_map(gyre_agent, GYRE, measurement=0.4, **kw)
+    noisy = q_map(gyre_agent, GYRE, measurement=0.4, **kw)
     assert not np.allclose(noisy.q_mean, ds.q_mean)
-    xr.testing.assert_identical(noisy, evaluate.q_map(gyre_agent, GYRE, measurement=0.4, **kw))
+    xr.testing.assert_identical(noisy, q_map(gyre_agent, GYRE, measurement=0.4, **kw))

@@ -6,8 +6,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import hypember  # noqa: F401  (registers the ids)
-from hypember.envs import make_vec
-from hypember.envs.gyre import GyreEnv, velocity, vorticity
+from hypember.envs import BatchView, make_vec
+from hypember.envs.gyre import GyreEnv, GyreVecEnv, velocity, vorticity
 
 FIXED = {"mu": (0.19, 0.85), "start": (0.55, 0.51), "target": (1.09, 0.13)}
 
@@ -59,7 +59,7 @@ def test_env_flow_uses_true_time(omega):
 
 def test_check_env_and_registration():
     env = gym.make("hypember/DoubleGyre-v0")
-    assert isinstance(env.unwrapped, GyreEnv)
+    assert isinstance(env.unwrapped, BatchView) and isinstance(env.unwrapped.vec, GyreVecEnv)
     assert env.spec.max_episode_steps is None  # the env truncates by itself
     check_env(env.unwrapped, skip_render_check=True)
     assert env.observation_space.shape == (5,) and env.action_space.shape == (2,)

@@ -6,8 +6,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import hypember  # noqa: F401  (registers the ids)
-from hypember.envs import make_vec
-from hypember.envs.ks import KSEnv, KSSolver
+from hypember.envs import BatchView, make_vec
+from hypember.envs.ks import KSEnv, KSSolver, KSVecEnv
 
 L, N = 22.0, 64
 FEEDBACK_GAIN = 1.2  # a_i = -k sensor_i; PROTOCOL: about -25 to -50 per episode at mu = 0
@@ -104,7 +104,7 @@ def test_unforced_attractor_lyapunov_exponent_and_energy():
 # --------------------------------------------------------------------------- environment
 def test_check_env_and_registration():
     env = gym.make("hypember/KS-v0")
-    assert isinstance(env.unwrapped, KSEnv)
+    assert isinstance(env.unwrapped, BatchView) and isinstance(env.unwrapped.vec, KSVecEnv)
     assert env.spec.max_episode_steps is None  # the env truncates by itself
     check_env(env.unwrapped, skip_render_check=True)
     assert env.observation_space.shape == (9,) and env.observation_space.dtype == np.float32

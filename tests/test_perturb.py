@@ -103,11 +103,15 @@ def test_gyre_misspecification_changes_only_physics():
     moved = np.abs(noisy.state - clean.state)[:, :2].max(axis=1)
     assert np.mean(moved > 1e-6) > 0.9  # the flow itself was perturbed
     # the per-step physics values: nominal + N(0, (p * [0.45, 2 pi / 3])^2), clamped at 1e-3
-    draws = np.array([noisy._perturbed_gyre_mu() for _ in range(20)])
+    def physics_mu(env):  # the hook the scenario calls before every step, with the scenario's draws
+        env.core.misspecify_step(env.misspecification, env._mis_normal)
+        return env.core.physics_mu
+
+    draws = np.array([physics_mu(noisy) for _ in range(20)])
     assert draws.min() == 1e-3  # p = 0.4 does reach the clamp
     small = perturb(make_vec("gyre", N_GYRE), misspecification=0.05, seed=1)  # never clamped
     small.reset(seed=0)
-    draws = np.array([small._perturbed_gyre_mu() for _ in range(20)]).reshape(-1, 2)
+    draws = np.array([physics_mu(small) for _ in range(20)]).reshape(-1, 2)
     z = (draws - np.tile(small.mu, (20, 1))) / (0.05 * np.array([0.45, 2 * np.pi / 3]))
     assert np.all(np.abs(z.std(axis=0) - 1) < 4 / np.sqrt(2 * len(z)))
 

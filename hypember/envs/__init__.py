@@ -1,12 +1,19 @@
-"""Environments: forced Kuramoto-Sivashinsky (``ks``) and double-gyre navigation (``gyre``).
+"""Environments: the spec of a parametrised system (``EnvSpec``), its registry, and the two of the
+paper, forced Kuramoto-Sivashinsky (``ks``) and double-gyre navigation (``gyre``).
 
-Each environment has one batched implementation (``KSVecEnv``, ``GyreVecEnv``: n episodes in
-lockstep, arrays in and out); the gymnasium single env is an n = 1 view over it (``BatchView``), so
-the physics exists once.
+An environment is one batched class (n episodes in lockstep, arrays in and out) that subclasses
+``EnvSpec`` and declares, in its own module, everything the pipeline needs: its name, gymnasium
+id and label, its pinned episodes, its measurement and misspecification hooks, the state it
+records, its success metric, its classical controller and its fixed-case plot. The gymnasium
+single env is an n = 1 view over it (``BatchView``), so the physics exists once. Environments are
+known by name: the two built in, and any class that config.yaml's ``envs.<name>.class`` names
+(``register``).
 """
 
 from __future__ import annotations
 
+import functools
+import importlib
 import inspect
 import numbers
 
@@ -44,15 +51,100 @@ def check_kinds(init, args: dict) -> None:
                   and all(_real(x) for x in value), name, value, f"a sequence of {len(default)} numbers")
 
 
-def vec_class(name: str):
-    """The batched environment class of ``name`` in {"ks", "gyre"}."""
-    if name == "ks":
-        from hypember.envs.ks import KSVecEnv as cls
-    elif name == "gyre":
-        from hypember.envs.gyre import GyreVecEnv as cls
-    else:
-        raise ValueError(f"name={name!r} is invalid: must be one of 'ks', 'gyre'")
+class EnvSpec(gym.vector.VectorEnv):
+    """What the pipeline needs of a parametrised system, declared by its batched class.
+
+    A subclass sets the class attributes and implements ``reset_from(rng, seed, options)``,
+    ``step(actions)``, the ``state`` and ``mu`` of the current episodes (mu: the nominal parameters
+    the agent observes) and ``pinned_episodes``; every other hook has a default (no effect).
+    """
+
+    name: str = ""              # config key and file-name part
+    gym_id: str = ""            # gymnasium id of its single env (registered with the class)
+    label: str = ""             # display name in figures and tables
+    state_variable = ("state", ("step", "component"))  # the recorded state's name and dims
+    success: bool = False       # termination means the goal was reached: record `success`
+    final_info: tuple = ()      # info keys recorded at each episode's end as final_<key>
+    classical_settings: tuple = ()  # keys of the classical controller's settings (config.yaml)
+    case_reset_keys: tuple = ()  # reset options a fixed case must pin (what its figure draws)
+
+    def pinned_episodes(self) -> tuple[dict, dict]:
+        """(reset options, constructor-kwargs overrides) that replay the current episodes exactly."""
+        raise NotImplementedError
+
+    def state_coords(self) -> dict:
+        """Coordinates of the recorded state's last dimension."""
+        return {}
+
+    # ---- the robustness scenarios (hypember.envs.perturb): `normal(shape)` draws the
+    # scenario's standard-normal noise; a level of 0 never calls them
+    def misspecified_mu(self, level: float, normal) -> np.ndarray:
+        """The mu the agent observes this episode, drawn at reset (default: the nominal mu)."""
+        return np.array(self.mu, dtype=float, copy=True)
+
+    def misspecify_step(self, level: float, normal) -> None:
+        """Perturb the true dynamics of the next step (default: nothing)."""
+
+    def show_mu(self, obs: np.ndarray, observed_mu: np.ndarray) -> np.ndarray:
+        """The observation with `observed_mu` in place of the nominal mu (default: unchanged)."""
+        return obs
+
+    def measure(self, obs: np.ndarray, level: float, normal) -> np.ndarray:
+        """The observation with measurement noise at `level` (a fraction)."""
+        raise NotImplementedError
+
+    # ---- the reference controller and the fixed-case figure
+    @staticmethod
+    def classical(obs: np.ndarray, **settings) -> np.ndarray:
+        """The controller an engineer would write first: obs (n, obs_dim) -> actions (n, act_dim)."""
+        raise NotImplementedError
+
+    @staticmethod
+    def case_figures(algos: list[str]) -> list[str]:
+        """File names (without .png) that `plot_cases` writes for these agents."""
+        return []
+
+    @staticmethod
+    def plot_cases(ds, case: dict, env_kwargs: dict, save) -> None:
+        """Draw the fixed case's figures from its cube `ds`; `save(fig, name)` writes one."""
+
+    @staticmethod
+    def case_map(agent, job: dict):
+        """An extra map of an ensemble's fixed case (a Dataset over x, y), or None (default)."""
+        return None
+
+
+BUILTIN = {"ks": "hypember.envs.ks:KSVecEnv", "gyre": "hypember.envs.gyre:GyreVecEnv"}
+_REGISTRY: dict[str, str] = dict(BUILTIN)
+
+
+def _load(path: str):
+    module, _, attr = path.partition(":")
+    check(bool(module and attr), "class", path, "'package.module:ClassName'")
+    cls = getattr(importlib.import_module(module), attr, None)
+    check(isinstance(cls, type) and issubclass(cls, EnvSpec), "class", path,
+          "an EnvSpec subclass (hypember.envs.EnvSpec)")
     return cls
+
+
+def register(name: str, path: str) -> type:
+    """Make environment `name` the class at `path` ('module:Class'), its gymnasium id included."""
+    cls = _load(path)
+    check(cls.name == name, "class", path, f"a class whose name is {name!r} (it says {cls.name!r})")
+    _REGISTRY[name] = path
+    if cls.gym_id and cls.gym_id not in gym.registry:
+        gym.register(id=cls.gym_id, entry_point=functools.partial(_single, path), max_episode_steps=None)
+    return cls
+
+
+def _single(path: str, **kwargs):
+    return BatchView(_load(path)(1, **kwargs))
+
+
+def vec_class(name: str):
+    """The batched environment class of ``name``."""
+    check(name in _REGISTRY, "name", name, f"one of {sorted(_REGISTRY)} (or registered)")
+    return _load(_REGISTRY[name])
 
 
 def make_vec(name: str, n: int, **kwargs):

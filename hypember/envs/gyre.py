@@ -13,7 +13,17 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, check, check_kinds
+from hypember.envs import BatchView, EnvSpec, check, check_kinds
+
+OBS_SCALE_XY = (2.0, 1.0)  # domain extent in x and y: the scale of the [dx, dy] measurement noise
+BETA_SCALE = 0.45  # scale of the beta misspecification noise (the code's beta span)
+OMEGA_SCALE = 2.0 * np.pi / 3.0  # scale of the omega noise (top of the omega range)
+PARAM_FLOOR = 1e-3  # perturbed beta and omega are clamped at or above this
+
+
+def obs_scale(A: float) -> np.ndarray:
+    """Noise scale of [dx, dy, zeta]: [2, 1, pi^2 A] (pi^2 A is the vorticity's magnitude)."""
+    return np.array([*OBS_SCALE_XY, np.pi**2 * A])
 
 
 def _f_terms(x, t, beta, omega):
@@ -35,7 +45,7 @@ def vorticity(x, y, t, beta, omega, A=0.1):
     return np.pi * A * np.sin(np.pi * y) * bracket
 
 
-class GyreVecEnv(gym.vector.VectorEnv):
+class GyreVecEnv(EnvSpec):
     """n navigation episodes in lockstep (no autoreset).
 
     Observation [x_ref - x, y_ref - y, zeta(x, y, t), beta, omega] (float32); action a in [-1, 1]^2
@@ -45,9 +55,17 @@ class GyreVecEnv(gym.vector.VectorEnv):
     reward 0, flags kept). ``physics_mu`` (n, 2), when set, drives the flow of the next step only
     (and the vorticity observed after it) while the observation keeps the nominal mu: the hook of
     the misspecification scenario.
+
+    Scenarios (PROTOCOL section 4): measurement noise N(0, (p [2, 1, pi^2 A])^2) on [dx, dy, zeta]
+    every step; misspecification of the *true* flow every step, beta += N(0, (0.45 p)^2) and
+    omega += N(0, (2 pi / 3 p)^2), clamped >= 1e-3, the agent observing the nominal mu. Success:
+    reaching the target (termination). Classical control: full speed towards the observed target.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.DISABLED}
+    name, gym_id, label = "gyre", "hypember/DoubleGyre-v0", "double gyre"
+    success, final_info = True, ("distance",)
+    case_reset_keys = ("mu", "start", "target")
 
     def __init__(self, num_envs: int = 1, *, A=0.1, dt=0.1, max_speed=0.4, max_steps=801,
                  target_radius_sq=0.005, action_cost=0.4, beta_range=(0.1, 0.4),
@@ -152,6 +170,97 @@ class GyreVecEnv(gym.vector.VectorEnv):
     def state(self) -> np.ndarray:
         """(n, 3) array of (x, y, t) at the current step (a copy)."""
         return np.column_stack([self._pos, self._steps * self.dt])
+
+    # ------------------------------------------------------------------ the spec's hooks
+    def pinned_episodes(self):
+        return {"mu": self.mu, "start": self.state[:, :2], "target": self.target}, {}
+
+    def state_coords(self):
+        return {"component": np.array(["x", "y", "t"])}
+
+    def misspecify_step(self, level, normal):
+        noisy = self.mu + normal(self.mu.shape) * (level * np.array([BETA_SCALE, OMEGA_SCALE]))
+        self.physics_mu = np.maximum(noisy, PARAM_FLOOR)
+
+    def measure(self, obs, level, normal):
+        obs[:, :3] += normal((obs.shape[0], 3)) * (level * obs_scale(self.A))
+        return obs
+
+    @staticmethod
+    def classical(obs):
+        """The unit vector towards the observed target (obs = [dx, dy, zeta, beta, omega])."""
+        d = obs[:, :2]
+        norm = np.linalg.norm(d, axis=1, keepdims=True)
+        return np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
+
+    @staticmethod
+    def case_figures(algos):
+        return ["gyre_cases"]
+
+    @staticmethod
+    def plot_cases(ds, case, env_kwargs, save):
+        """Every agent's path and the classical one (dashed) over the flow at t = 0, one panel per
+        condition (Fig. 13); zero action is left out (its path is the flow's drift alone)."""
+        import matplotlib.pyplot as plt
+
+        from hypember.figures import REFERENCE_STYLES, agents, label
+
+        conditions = ds["condition"].values
+        paths = agents(ds) + [r for r in ("classical",) if r in ds["algo"].values]
+        X, Y = np.meshgrid(np.linspace(0, 2, 21), np.linspace(0, 1, 11))
+        U, V = velocity(X, Y, 0.0, *case["mu"], A=env_kwargs["A"])
+        fig, axes = plt.subplots(1, len(conditions), figsize=(4 * len(conditions), 2.6), squeeze=False)
+        for ax, condition in zip(axes[0], conditions):
+            ax.quiver(X, Y, U, V, color="0.75", scale=8)
+            ax.plot(*case["start"], "b*", ms=10)
+            ax.plot(*case["target"], "r*", ms=10)
+            for algo in paths:
+                c = ds.sel(algo=algo, condition=condition).dropna("step", how="all")
+                ax.plot(c["state"].sel(component="x"), c["state"].sel(component="y"), label=label(algo),
+                        **REFERENCE_STYLES.get(algo, {}))
+            ax.set(xlim=(0, 2), ylim=(0, 1), title=condition, aspect="equal")
+        fig.legend(*axes[0][0].get_legend_handles_labels(), loc="upper center",
+                   bbox_to_anchor=(0.5, 0.02), ncol=len(paths), fontsize=7, frameon=False)
+        save(fig, "gyre_cases")
+
+    @staticmethod
+    def case_map(agent, job):
+        """An ensemble's Q mean / std over the domain at the fixed case's levels (Fig. 14), or None."""
+        if "q_grid" not in job:
+            return None
+        import xarray as xr
+
+        reset = job["reset"]
+        maps = [q_map(agent, job["env_kwargs"], mu=reset["mu"], target=reset["target"], t=0.0,
+                      measurement=p, noise_seed=job["noise_seed"], grid=job["q_grid"])
+                for p in job["q_levels"]]
+        return xr.concat(maps, dim="q_level").assign_coords(q_level=job["q_levels"])
+
+
+def q_map(agent, env_kwargs, *, mu, target, t, measurement, noise_seed, grid, selection="mean"):
+    """Ensemble Q mean / std of the selected action over particle positions in [0, 2] x [0, 1]
+    (`grid` points per unit length) at time t, for the gyre with parameters mu and this target.
+
+    The observation is the env's [x_ref - x, y_ref - y, zeta, beta, omega] with the measurement
+    scenario's noise N(0, (measurement * [2, 1, pi^2 A])^2) on its first three entries.
+    """
+    import xarray as xr
+
+    from hypember.selections import act_kwargs
+
+    A = GyreVecEnv(1, **env_kwargs).A
+    xs, ys = np.linspace(0.0, 2.0, 2 * (grid - 1) + 1), np.linspace(0.0, 1.0, grid)
+    X, Y = np.meshgrid(xs, ys)  # (ny, nx)
+    x, y = X.ravel(), Y.ravel()
+    beta, omega = mu
+    obs = np.column_stack([target[0] - x, target[1] - y, vorticity(x, y, t, beta, omega, A),
+                           np.full_like(x, beta), np.full_like(x, omega)])
+    noise = np.random.default_rng(noise_seed).standard_normal((x.size, 3))
+    obs[:, :3] += noise * measurement * obs_scale(A)
+    obs = obs.astype(np.float32)
+    q = agent.q_values(obs, agent.act(obs, **act_kwargs(selection))).reshape(-1, *X.shape)
+    return xr.Dataset({"q_mean": (("y", "x"), q.mean(0)), "q_std": (("y", "x"), q.std(0))},
+                      coords={"x": xs, "y": ys, "t": float(t)})
 
 
 class GyreEnv(BatchView):

@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, check, check_kinds
+from hypember.envs import BatchView, EnvSpec, check, check_kinds
 
 
 MAX_REFINEMENT = 64  # beyond this the state is lost anyway and _check_finite reports it
@@ -108,16 +108,24 @@ class KSSolver:
         return out
 
 
-class KSVecEnv(gym.vector.VectorEnv):
+class KSVecEnv(EnvSpec):
     """n KS stabilisation episodes stepped in lockstep (no autoreset).
 
     Observation [8 sensors, mu] (float32), action 8 actuator amplitudes in [-1, 1] (finite actions
     outside are clipped), reward -mean(y^2) - action_cost mean(a^2) with y before the action. Episodes
     never terminate; they truncate after ``max_steps``. Stepping a finished episode leaves it frozen
     (same observation, reward 0, flags kept).
+
+    Scenarios (PROTOCOL section 4): measurement noise N(0, (p (max - min of the current readings))^2)
+    on every sensor, every step; misspecification of the *observed* mu, once per episode at reset,
+    N(0, (p |mu|)^2), the physics keeping the true mu (the authors' code). Classical control:
+    proportional feedback a = -gain * sensors (sensor i sits at actuator i).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.DISABLED}
+    name, gym_id, label = "ks", "hypember/KS-v0", "Kuramoto-Sivashinsky"
+    state_variable = ("y", ("step", "x"))
+    classical_settings = ("gain",)
 
     def __init__(self, num_envs: int = 1, *, L=22.0, n_grid=64, dt=0.1, substeps=15, frameskip=2,
                  burn_in=100.0, max_steps=999, n_actuators=8, actuator_width=0.8, ic_amplitude=0.5,
@@ -232,6 +240,64 @@ class KSVecEnv(gym.vector.VectorEnv):
     def state(self) -> np.ndarray:
         """The (n, N) fields y(x_j) at the current RL step (a copy)."""
         return self._y.copy()
+
+    # ------------------------------------------------------------------ the spec's hooks
+    def pinned_episodes(self):
+        """The drawn mu and post-burn-in field; replayed with burn_in 0 (the field is the whole
+        state: the solver carries no history across calls), which also burns in only once."""
+        return {"mu": self.mu, "u0": self.state}, {"burn_in": 0.0}
+
+    def state_coords(self):
+        return {"x": self.x}
+
+    def misspecified_mu(self, level, normal):
+        return self.mu + normal(self.mu.shape) * level * np.abs(self.mu)
+
+    def show_mu(self, obs, observed_mu):
+        obs[:, -1] = observed_mu
+        return obs
+
+    def measure(self, obs, level, normal):
+        sensors = obs[:, :-1]
+        spread = sensors.max(axis=1, keepdims=True) - sensors.min(axis=1, keepdims=True)
+        sensors += normal(sensors.shape) * level * spread
+        return obs
+
+    @staticmethod
+    def classical(obs, gain):
+        """a = -gain * sensors (the observation is [sensors..., mu])."""
+        return -gain * obs[:, :-1]
+
+    @staticmethod
+    def case_figures(algos):
+        return [f"ks_case_{algo}" for algo in algos]
+
+    @staticmethod
+    def plot_cases(ds, case, env_kwargs, save):
+        """Per agent (the references' fields are not figures): the field, the sensors, the actions
+        and |y| over the RL steps, one column per condition (Figs. 6-8)."""
+        import matplotlib.pyplot as plt
+
+        from hypember.figures import agents, label
+
+        for algo in agents(ds):
+            c_all = ds.sel(algo=algo)
+            conditions = c_all["condition"].values
+            fig, axes = plt.subplots(4, len(conditions), figsize=(3.2 * len(conditions), 8),
+                                     squeeze=False, sharex=True)
+            for j, condition in enumerate(conditions):
+                c = c_all.sel(condition=condition).dropna("step", how="all")
+                t = c["step"].values
+                axes[0, j].pcolormesh(t, c["x"], c["y"].T, cmap="RdBu_r", vmin=-3, vmax=3, shading="auto")
+                axes[1, j].plot(t, c["obs"].isel(obs_dim=slice(0, -1)))  # the sensors: all but mu
+                axes[2, j].plot(t, c["action"])
+                axes[3, j].pcolormesh(t, c["x"], abs(c["y"]).T, cmap="magma", vmin=0, vmax=3, shading="auto")
+                axes[0, j].set_title(condition)
+            for i, name in enumerate(["y(x, t)", "sensors", "actions", "|error|"]):
+                axes[i, 0].set_ylabel(name)
+            axes[-1, 0].set_xlabel("RL step")
+            fig.suptitle(f"{label(algo)} on the KS case")
+            save(fig, f"ks_case_{algo}")
 
 
 class KSEnv(BatchView):

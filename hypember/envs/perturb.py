@@ -1,13 +1,8 @@
 """Robustness scenarios of the evaluation (PROTOCOL section 4), for single and batched envs.
 
-At level p (a fraction, 0..1; the sweeps use 0..0.4):
-
-- KS measurement: every step, sensor_i += N(0, (p * (max - min of the current 8 readings))^2); mu untouched.
-- KS misspecification: once per episode at reset, the *observed* mu += N(0, (p |mu|)^2); physics uses true mu.
-- Gyre measurement: every step, [dx, dy, zeta] += N(0, (p * GYRE_OBS_SCALE)^2), scale [2, 1, pi^2 A].
-- Gyre misspecification: every step, the *true* beta += N(0, (p * GYRE_BETA_SCALE)^2) and omega +=
-  N(0, (p * GYRE_OMEGA_SCALE)^2), clamped >= GYRE_PARAM_FLOOR; these values drive that step's flow (and
-  the vorticity observed after it); the agent observes the nominal (beta, omega).
+At level p (a fraction, 0..1; the sweeps use 0..0.4) an environment's own hooks (``EnvSpec``:
+``measure``, ``misspecified_mu``, ``misspecify_step``, ``show_mu``) say what measurement noise and
+misspecification are for it; the KS and gyre docstrings give theirs (PROTOCOL section 4).
 
 Each effect draws from its own stream, spawned from ``seed`` by numpy's SeedSequence and independent
 of the env's RNG, so the underlying episodes are the same at every level, and the standard-normal
@@ -21,20 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from hypember.envs.gyre import GyreVecEnv
-from hypember.envs.ks import KSVecEnv
+from hypember.envs import EnvSpec
 
 SCENARIOS = ("measurement", "misspecification", "combined")
-
-GYRE_OBS_SCALE_XY = (2.0, 1.0)  # domain extent in x and y: the scale of the [dx, dy] noise
-GYRE_BETA_SCALE = 0.45  # scale of the beta noise (the code's beta span)
-GYRE_OMEGA_SCALE = 2.0 * np.pi / 3.0  # scale of the omega noise (top of the omega range)
-GYRE_PARAM_FLOOR = 1e-3  # perturbed beta and omega are clamped at or above this
-
-
-def gyre_obs_scale(A: float) -> np.ndarray:
-    """Noise scale of [dx, dy, zeta]: [2, 1, pi^2 A] (pi^2 A is the vorticity's magnitude)."""
-    return np.array([*GYRE_OBS_SCALE_XY, np.pi**2 * A])
 
 
 def scenario_levels(scenario: str, p: float) -> tuple[float, float]:
@@ -53,7 +37,7 @@ def _check_level(name: str, p: float) -> None:
 
 def perturb(env, measurement: float = 0.0, misspecification: float = 0.0, seed=None,
             repeat: int = 1) -> "Perturbed":
-    """Wrap a KS or gyre env (single gymnasium env or batched) with the two effects at these levels;
+    """Wrap a hypember env (single gymnasium env or batched) with the two effects at these levels;
     a batch of `repeat` blocks of the same episodes gets the same noise in every block."""
     return Perturbed(env, measurement, misspecification, seed, repeat)
 
@@ -73,9 +57,8 @@ class Perturbed:
         self.single = not hasattr(self.core, "num_envs")
         if self.single:
             self.core = self.core.vec
-        if not isinstance(self.core, (KSVecEnv, GyreVecEnv)):
-            raise ValueError(f"env={env!r} is invalid: must be a hypember KS or double-gyre env")
-        self.is_ks = isinstance(self.core, KSVecEnv)
+        if not isinstance(self.core, EnvSpec):
+            raise ValueError(f"env={env!r} is invalid: must be a hypember env (an EnvSpec)")
         if not (isinstance(repeat, int) and repeat >= 1 and self.core.num_envs % repeat == 0):
             raise ValueError(f"repeat={repeat!r} is invalid: must be an integer >= 1 dividing the "
                              f"batch of {self.core.num_envs} episodes")
@@ -89,23 +72,22 @@ class Perturbed:
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
-        mu = self.core.mu
-        self._observed_mu = mu.copy()
-        if self.is_ks and self.misspecification > 0.0:
-            noise = self._normal(self.mis_rng, mu.shape) * self.misspecification * np.abs(mu)
-            self._observed_mu = mu + noise
+        self._observed_mu = np.array(self.core.mu, dtype=float, copy=True)
+        if self.misspecification > 0.0:
+            self._observed_mu = self.core.misspecified_mu(self.misspecification, self._mis_normal)
         return self._observe(obs), info
 
     def step(self, action):
-        if not self.is_ks and self.misspecification > 0.0:
-            self.core.physics_mu = self._perturbed_gyre_mu()
+        if self.misspecification > 0.0:
+            self.core.misspecify_step(self.misspecification, self._mis_normal)
         obs, reward, terminated, truncated, info = self.env.step(action)
         return self._observe(obs), reward, terminated, truncated, info
 
-    def _perturbed_gyre_mu(self) -> np.ndarray:
-        scale = self.misspecification * np.array([GYRE_BETA_SCALE, GYRE_OMEGA_SCALE])
-        noisy = self.core.mu + self._normal(self.mis_rng, self.core.mu.shape) * scale
-        return np.maximum(noisy, GYRE_PARAM_FLOOR)
+    def _mis_normal(self, shape) -> np.ndarray:
+        return self._normal(self.mis_rng, shape)
+
+    def _meas_normal(self, shape) -> np.ndarray:
+        return self._normal(self.meas_rng, shape)
 
     def _normal(self, rng, shape) -> np.ndarray:
         """Standard-normal draws of `shape` (batch first), the same in each of the `repeat` blocks."""
@@ -114,22 +96,16 @@ class Perturbed:
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
         """Perturbed copy of a (single or batched) observation."""
-        out = np.array(obs, dtype=np.float64, ndmin=2)
-        if self.is_ks:
-            out[:, -1] = self._observed_mu
-            if self.measurement > 0.0:
-                sensors = out[:, :-1]
-                spread = sensors.max(axis=1, keepdims=True) - sensors.min(axis=1, keepdims=True)
-                sensors += self._normal(self.meas_rng, sensors.shape) * self.measurement * spread
-        elif self.measurement > 0.0:
-            scale = self.measurement * gyre_obs_scale(self.core.A)
-            out[:, :3] += self._normal(self.meas_rng, (out.shape[0], 3)) * scale
+        out = self.core.show_mu(np.array(obs, dtype=np.float64, ndmin=2), self._observed_mu)
+        if self.measurement > 0.0:
+            out = self.core.measure(out, self.measurement, self._meas_normal)
         out = out.astype(obs.dtype)
         return out[0] if self.single else out
 
     @property
     def observed_mu(self):
-        """The mu the agent sees this episode (KS: misspecified; gyre: the nominal one)."""
+        """The mu the agent sees this episode (the env's misspecified_mu: KS misspecified, the gyre
+        nominal)."""
         return self._observed_mu[0] if self.single else self._observed_mu
 
     @property

@@ -1,7 +1,13 @@
 # Helpers shared by the rules: wildcard constraints, job lists and the papermill call.
 import yaml
 
+from hypember import envs as hypember_envs
+from hypember.envs import vec_class
+
 ENVS = list(CFG["envs"])
+CASE_ENVS = [env for env in ENVS if env in CFG["cases"]]  # the environments with a fixed case
+for _env in ENVS:  # each environment's class (its spec) by name, as the jobs register it
+    hypember_envs.register(_env, CFG["envs"][_env]["class"])
 ALGOS = list(CFG["algorithms"])
 REFS = hc.references(CFG)  # reference controllers: evaluated like the agents, never trained
 SEEDS = CFG["training"]["seeds"]
@@ -30,7 +36,7 @@ STEMS = {
 # A training job's checkpoint lives outside its declared outputs (Snakemake deletes those on a
 # failure) and is named by the job's config hash, so a changed config never resumes a stale run.
 CHECKPOINT = R + "/checkpoints/{env}/{algo}/seed{seed}-{digest}.pt"
-CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f"cases_{e}" for e in ENVS))}
+CUBES = {name: f"{R}/cubes/{name}.nc" for name in ("training", "robustness", *(f"cases_{e}" for e in CASE_ENVS))}
 FIG, TAB = f"{R}/figures", f"{R}/tables"
 
 

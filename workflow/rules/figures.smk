@@ -1,12 +1,19 @@
 # Figure notebooks: read the merged cubes, write results/<scale>/figures and tables.
-CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in ENVS}
+CASE_ALGOS = {env: CFG["cases"][env]["algos"] for env in CASE_ENVS}
 ENSEMBLES = [a for a in ALGOS if hc.is_ensemble(CFG, a)]
 # `snakemake --report report.html`: every figure and table is marked with report(), a caption
 # from workflow/report/ (a caption's path is relative to this file), the paper item it reproduces
 # as the category and the environment as the subcategory.
-ENV_TITLES = {"ks": "Kuramoto-Sivashinsky", "gyre": "double gyre"}
-BOTH = "both environments"
+ENV_TITLES = {env: vec_class(env).label or env for env in ENVS}
+BOTH = "all environments"
 CAPTION = "../report/{}.rst"
+CASES = "3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)"
+
+
+def case_caption(env):
+    """An environment's own caption of its fixed-case figures, else the generic one."""
+    own = Path(workflow.basedir) / "workflow" / "report" / f"{env}_cases.rst"
+    return CAPTION.format(f"{env}_cases" if own.exists() else "cases")
 
 
 def figure_parameters(**values):
@@ -71,26 +78,26 @@ rule fig_robustness:
 rule fig_cases:
     input:
         notebook=ancient("notebooks/fig_cases.ipynb"),
-        cases_ks=CUBES["cases_ks"],
-        cases_gyre=CUBES["cases_gyre"],
+        cases=[CUBES[f"cases_{env}"] for env in CASE_ENVS],
     output:
-        report(expand(f"{FIG}/ks_case_{{algo}}.png", algo=CASE_ALGOS["ks"]), caption=CAPTION.format("ks_case"),
-               category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES["ks"]),
-        report(f"{FIG}/gyre_cases.png", caption=CAPTION.format("gyre_cases"),
-               category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES["gyre"]),
+        [report(expand(f"{FIG}/{{name}}.png", name=vec_class(env).case_figures(CASE_ALGOS[env])),
+                caption=case_caption(env), category=CASES, subcategory=ENV_TITLES[env])
+         for env in CASE_ENVS if vec_class(env).case_figures(CASE_ALGOS[env])],
         [report(f"{FIG}/{env}_q.png", caption=CAPTION.format("q_map"), category="4. Ensemble Q (Figs. 9, 14)",
-                subcategory=ENV_TITLES.get(env, env))
-         for env in ENVS] if "hypember" in ALGOS else [],
+                subcategory=ENV_TITLES[env])
+         for env in CASE_ENVS if "hypember" in CASE_ALGOS[env]],
         [report(expand(f"{TAB}/cases_{env}.{{ext}}", ext=["csv", "md"]), caption=CAPTION.format("cases_table"),
-                category="3. Fixed cases (Figs. 6-8, 13, Tables 2, 4)", subcategory=ENV_TITLES.get(env, env))
-         for env in ENVS],
+                category=CASES, subcategory=ENV_TITLES[env])
+         for env in CASE_ENVS],
     log:
         notebook=figure_log("fig_cases", "notebook"),
         text=figure_log("fig_cases", "text"),
     params:
-        papermill=figure_parameters(cases_ks=CUBES["cases_ks"], cases_gyre=CUBES["cases_gyre"],
-                                    gyre_case={k: v for k, v in CFG["cases"]["gyre"]["reset"].items() if k != "seed"},
-                                    gyre_A=CFG["envs"]["gyre"]["kwargs"]["A"]),
+        papermill=figure_parameters(
+            cases={env: CUBES[f"cases_{env}"] for env in CASE_ENVS},
+            env_classes={env: CFG["envs"][env]["class"] for env in CASE_ENVS},
+            resets={env: {k: v for k, v in CFG["cases"][env]["reset"].items() if k != "seed"} for env in CASE_ENVS},
+            env_kwargs={env: hc.eval_env_kwargs(CFG, env) for env in CASE_ENVS}),
         code=code_hash("notebooks/fig_cases.ipynb"),
     threads: 1
     shell:

@@ -20,7 +20,8 @@ import numpy as np
 import xarray as xr
 
 from hypember import config as hc, selections
-from hypember.figures import ENV_LABELS, in_order, is_reference, label, training_reward
+from hypember.envs import BUILTIN
+from hypember.figures import env_label, in_order, is_reference, label, training_reward
 from hypember.stats import iqm, stratified_bootstrap
 
 TABLE_ORDER = ("hyperl", "hypember", "sunrise", "polyl0_td3", "td3", "zero", "classical")
@@ -29,7 +30,7 @@ SCENARIOS = ("measurement", "misspecification", "combined")
 
 def ordered(ds: xr.Dataset) -> xr.Dataset:
     """The paper's order of agents, environments and scenarios (a user's own agent last)."""
-    out = ds.sel(algo=in_order(ds["algo"].values, TABLE_ORDER), env=in_order(ds["env"].values, ENV_LABELS))
+    out = ds.sel(algo=in_order(ds["algo"].values, TABLE_ORDER), env=in_order(ds["env"].values, BUILTIN))
     if "scenario" in out.dims:
         out = out.sel(scenario=in_order(out["scenario"].values, SCENARIOS))
     return out
@@ -69,18 +70,18 @@ class Report:
         zero, classical = (at0[r].mean() if r in at0 else np.nan for r in ("zero", "classical"))
         r = self.train["return"].sel(env=env, algo=self.agents).dropna("episode", how="all")
         per_seed, last = training_reward(r, self.config["report"]["training_reward_last"])
-        gyre = "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any())
-        print(f"### {ENV_LABELS.get(env, env)}: evaluation at 0 % noise\n")
+        has_success = "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any())
+        print(f"### {env_label(env)}: evaluation at 0 % noise\n")
         print(f"Full-length evaluation episodes ({self.rob.sizes['episode']} per seed); training "
               f"reward = mean of each seed's last {last} training episodes (shortened episodes).\n")
         head = "| agent | eval return | median | IQM | over classical |"
-        head += " success |" if gyre else ""
+        head += " success |" if has_success else ""
         head += " seeds beating zero | training reward |"
         print(head + "\n|" + "---|" * (head.count("|") - 1))
         for algo in self.rob["algo"].values:
             x = at0[algo]
             row = f"| {label(algo)} | {fmt(x)} | {np.nanmedian(x):.1f} | {iqm(x):.1f} | {x.mean() / classical:.2f}x |"
-            if gyre:
+            if has_success:
                 s = self.returns(env, self.rob["scenario"].values[0], algo, [0.0], var="success")
                 row += f" {100 * np.nanmean(s):.0f} % |"
             if is_reference(algo):
@@ -104,7 +105,7 @@ class Report:
         classical = float(ev["eval_return"].sel(algo="classical", selection="mean").mean()) \
             if "classical" in ev["algo"] else np.nan
         target = 2 * classical
-        print(f"### {ENV_LABELS.get(env, env)}: evaluation curves against training CPU-seconds\n")
+        print(f"### {env_label(env)}: evaluation curves against training CPU-seconds\n")
         print(f"Mean over seeds of the evaluation return (selection as shown in the figures) on the "
               f"{self.config['training']['eval_episodes']} training-evaluation episodes; classical "
               f"earns {classical:.1f} on them, so 2 x classical is {target:.1f}. Spread: the std over "
