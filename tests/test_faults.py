@@ -234,9 +234,8 @@ def test_corrupted_result_cube_stops_the_merge_naming_the_file(local_smoke, tmp_
 
 # ------------------------------------------------------------------ SIGINT during the sweeps
 @pytest.mark.slow
-def test_sigint_during_sweeps_leaves_no_partial_file_and_the_rerun_only_finishes(trained, tmp_path):
-    project = shutil.copytree(trained, tmp_path / "project", symlinks=True)
-    train_mtime = (project / CURVE).stat().st_mtime_ns
+def _interrupt_sweeps(project):
+    """Start the sweeps, Ctrl-C once one has finished and another runs; the finished ones' mtimes."""
     sweep_logs = [Path(s.replace("/sweep/", "/logs/sweep/")).with_suffix(".log") for s in SWEEPS]
 
     def one_done_one_running():
@@ -256,7 +255,18 @@ def test_sigint_during_sweeps_leaves_no_partial_file_and_the_rerun_only_finishes
     except subprocess.TimeoutExpired:
         kill_tree(proc)
         raise AssertionError("snakemake did not stop within 120 s of SIGINT")
-    finished = {s: (project / s).stat().st_mtime_ns for s in SWEEPS if (project / s).exists()}
+    return {s: (project / s).stat().st_mtime_ns for s in SWEEPS if (project / s).exists()}
+
+
+def test_sigint_during_sweeps_leaves_no_partial_file_and_the_rerun_only_finishes(trained, tmp_path):
+    # A smoke sweep takes seconds: the running one may finish before the signal reaches it. Then
+    # nothing was interrupted and the scenario is tried again on a fresh copy (at most 3 times).
+    for attempt in range(3):
+        project = shutil.copytree(trained, tmp_path / f"project{attempt}", symlinks=True)
+        train_mtime = (project / CURVE).stat().st_mtime_ns
+        finished = _interrupt_sweeps(project)
+        if len(finished) < len(SWEEPS):
+            break
     assert finished and len(finished) < len(SWEEPS)
 
     results = project / "results" / "smoke"

@@ -2,7 +2,7 @@
 
 The damped oscillator x'' + c x' + k x = u, whose stiffness k is the parameter mu: the class below
 is the whole environment (its spec: pinned episodes, measurement noise, misspecification of the
-observed k, a PD controller as its classical reference, its fixed-case figure), and config.yaml
+observed k as KS's, a PD controller as its classical reference, its fixed-case figure), and config.yaml
 entries name it. Nothing in hypember or the workflow knows it; the pipeline trains, sweeps, merges
 and draws it. The class is importable by the pipeline's jobs through PYTHONPATH (this folder).
 """
@@ -17,10 +17,10 @@ import xarray as xr
 import yaml
 from gymnasium.utils import seeding
 
-from hypember.envs import EnvSpec
+from hypember.envs import EnvSpec, ObservedMuMisspecification
 
 
-class OscillatorVecEnv(EnvSpec):
+class OscillatorVecEnv(ObservedMuMisspecification, EnvSpec):
     """n damped oscillators; obs [x, v, k] (float32), action u in [-1, 1], reward -(x^2 + 0.1 u^2)."""
 
     name, gym_id, label = "osc", "hypember-test/Oscillator-v0", "damped oscillator"
@@ -72,13 +72,6 @@ class OscillatorVecEnv(EnvSpec):
 
     def state_coords(self):
         return {"component": np.array(["x", "v"])}
-
-    def misspecified_mu(self, level, normal):
-        return self.mu + normal(self.mu.shape) * level * np.abs(self.mu)
-
-    def show_mu(self, obs, observed_mu):
-        obs[:, -1] = observed_mu
-        return obs
 
     def measure(self, obs, level, normal):
         obs[:, :2] += normal((obs.shape[0], 2)) * level

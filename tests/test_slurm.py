@@ -4,9 +4,9 @@ The cluster is the private single-node one of tests/slurm_cluster.py (munged, sl
 slurmd started for this session from a generated slurm.conf, stopped by PID at the end). The
 profile under test is workflow/profiles/slurm itself, with only its resource sizes scaled down to
 fit a 2-CPU node (no GPU request, 1 CPU and a share of the memory per job) and the settings a
-cluster without accounting needs (--slurm-no-account, --slurm-status-command squeue). Its outputs
-must match a local run of the same config in schema (dims, coordinates, variables, attributes),
-and, the runs being seeded and single-threaded, in the training returns.
+cluster without accounting needs (--slurm-no-account, --slurm-status-command squeue). It runs one
+environment's jobs, whose outputs must match the local smoke run's in schema (dims, coordinates,
+variables, attributes) and, the runs being seeded and single-threaded, in the training returns.
 
 Skips where Slurm is not installed (a laptop); under CI (CI=true) it must run.
 """
@@ -67,11 +67,28 @@ def test_profile_asks_for_paper_scale_resources_and_a_gpu_for_training():
         assert not re.search(r"slurm|partition|account|sbatch|gpu", text, re.I), rules.name
 
 
+def one_env_targets(env: str = "gyre") -> list[str]:
+    """Every job of one environment at the smoke scale but the figures (which need every
+    environment's cubes): its trainings, sweeps, reference evaluations, cases and their cube."""
+    from hypember import config as hc
+
+    cfg, r = hc.load(scale="smoke"), "results/smoke"
+    refs, algos = hc.references(cfg), list(cfg["algorithms"])
+    seeds, scenarios = cfg["training"]["seeds"], cfg["robustness"]["scenarios"]
+    return ([f"{r}/sweep/{env}/{a}/seed{s}_{sc}.nc" for a in algos for s in seeds for sc in scenarios]
+            + [f"{r}/sweep/{env}/{ref}/{sc}.nc" for ref in refs for sc in scenarios]
+            + [f"{r}/train/{env}/{ref}/eval.nc" for ref in refs] + [f"{r}/cubes/cases_{env}.nc"])
+
+
 def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tmp_path):
+    """One environment's share of the smoke DAG (27 jobs; every rule but the merges of both
+    environments and the figures, which run the same papermill command as the job rules) through
+    sbatch, against the local smoke run's files."""
     project = copy_project(tmp_path / "project")
+    targets = one_env_targets()
     started = time.perf_counter()
-    done = run_snakemake(project, *slurm_args(slurm, tmp_path), "--config", "scale=smoke", env=slurm.env,
-                         timeout=1500)
+    done = run_snakemake(project, *targets, *slurm_args(slurm, tmp_path), "--config", "scale=smoke",
+                         env=slurm.env, timeout=1500)
     wall = time.perf_counter() - started
     out = done.stdout + done.stderr
     jobs = steps_done(out)
@@ -79,23 +96,24 @@ def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tm
     if local_smoke.wall_s:
         TIMINGS["Slurm / local wall time"] = f"{wall / local_smoke.wall_s:.2f}"
 
-    # every job but the local target rule `all` went through sbatch, and Slurm saw all of them finish
+    # every job went through sbatch, and Slurm saw all of them finish
     run_id = re.search(r"SLURM run ID: (\S+)", out)[1]
     submitted = re.findall(r"has been submitted with SLURM jobid (\d+)", out)
-    assert len(submitted) == jobs - 1 > 40, f"{len(submitted)} sbatch submissions for {jobs} jobs"
+    assert len(submitted) == jobs > 20, f"{len(submitted)} sbatch submissions for {jobs} jobs"
     states = slurm.run(["squeue", "-h", "--states=all", "--name", run_id, "-o", "%i|%T"]).stdout.split()
     assert sorted(states) == sorted(f"{j}|COMPLETED" for j in submitted), states
 
-    # the same files as the local run, and every cube with the same schema
+    # the local run's files of this environment, every result with the same schema, the same returns
     ours, theirs = project / "results" / "smoke", local_smoke.results
-    for folder in ("train", "sweep", "cases", "cubes", "figures", "tables"):
+    for folder in ("train", "sweep", "cases"):  # only the gyre's jobs ran here
         mine = sorted(p.relative_to(ours) for p in (ours / folder).rglob("*") if p.is_file())
-        local = sorted(p.relative_to(theirs) for p in (theirs / folder).rglob("*") if p.is_file())
+        local = sorted(p.relative_to(theirs) for p in (theirs / folder / "gyre").rglob("*") if p.is_file())
         assert mine == local, folder
     cubes = sorted(p.relative_to(ours) for p in ours.rglob("*.nc"))
-    assert cubes == sorted(p.relative_to(theirs) for p in theirs.rglob("*.nc")) and len(cubes) > 30
+    assert all((theirs / cube).exists() for cube in cubes) and len(cubes) > 20
     for cube in cubes:
         assert cube_schema(ours / cube) == cube_schema(theirs / cube), cube
-    slurm_returns = xr.load_dataset(ours / "cubes" / "training.nc", engine="h5netcdf")["return"]
-    local_returns = xr.load_dataset(theirs / "cubes" / "training.nc", engine="h5netcdf")["return"]
-    np.testing.assert_array_equal(slurm_returns.values, local_returns.values)
+    for curve in (ours / "train").rglob("seed*.nc"):
+        slurm_returns = xr.load_dataset(curve, engine="h5netcdf")["return"]
+        local_returns = xr.load_dataset(theirs / curve.relative_to(ours), engine="h5netcdf")["return"]
+        np.testing.assert_array_equal(slurm_returns.values, local_returns.values)

@@ -114,6 +114,19 @@ class EnvSpec(gym.vector.VectorEnv):
         return None
 
 
+class ObservedMuMisspecification:
+    """Misspecification of the observed parameter, the observation's last entry: drawn once per
+    episode at reset, mu_observed = mu + N(0, (p |mu|)^2), the physics keeping the true mu (KS's,
+    as the authors' code). Mix in before EnvSpec."""
+
+    def misspecified_mu(self, level, normal):
+        return self.mu + normal(self.mu.shape) * level * np.abs(self.mu)
+
+    def show_mu(self, obs, observed_mu):
+        obs[:, -1] = observed_mu
+        return obs
+
+
 BUILTIN = {"ks": "hypember.envs.ks:KSVecEnv", "gyre": "hypember.envs.gyre:GyreVecEnv"}
 _REGISTRY: dict[str, str] = dict(BUILTIN)
 

@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, EnvSpec, check, check_kinds
+from hypember.envs import BatchView, EnvSpec, ObservedMuMisspecification, check, check_kinds
 
 
 MAX_REFINEMENT = 64  # beyond this the state is lost anyway and _check_finite reports it
@@ -108,7 +108,7 @@ class KSSolver:
         return out
 
 
-class KSVecEnv(EnvSpec):
+class KSVecEnv(ObservedMuMisspecification, EnvSpec):
     """n KS stabilisation episodes stepped in lockstep (no autoreset).
 
     Observation [8 sensors, mu] (float32), action 8 actuator amplitudes in [-1, 1] (finite actions
@@ -249,13 +249,6 @@ class KSVecEnv(EnvSpec):
 
     def state_coords(self):
         return {"x": self.x}
-
-    def misspecified_mu(self, level, normal):
-        return self.mu + normal(self.mu.shape) * level * np.abs(self.mu)
-
-    def show_mu(self, obs, observed_mu):
-        obs[:, -1] = observed_mu
-        return obs
 
     def measure(self, obs, level, normal):
         sensors = obs[:, :-1]

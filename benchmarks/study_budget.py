@@ -1,0 +1,106 @@
+"""Return against CPU-seconds for a few training settings per agent (issue 13's study; not in CI).
+
+    python benchmarks/study_budget.py [--env ks] [--agents td3,hyperl,sunrise]
+                                      [--updates-per-episode 25,100,250] [--runs td3:25,...]
+                                      [--updates 15000] [--jobs 2]
+
+Each run is the quick scale's training job of seed 0 with one setting changed: the updates per
+episode (the update-to-data ratio; 25 is quick's KS setting, 250 one update per environment step
+of its 250-step training episodes), for as many episodes as `--updates` updates need (at least
+quick's). Every sixth of the run the deterministic policy is evaluated on the training evaluation's
+10 pinned full-length episodes (the `mean` selection), and the classical controller and zero action
+once on the same episodes. Prints and writes (benchmarks/results/study_budget_<env>.md and .json)
+each run's evaluation curve against its training CPU-seconds (one thread per run, `--jobs` runs at
+a time), so settings compare at equal cost.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def run(env_name: str, algo: str, updates_per_episode: int, updates: int) -> dict:
+    import gymnasium as gym
+    import torch
+
+    from hypember import agents, config as hc, envs, jobs, train
+
+    torch.set_num_threads(1)
+    config = hc.load(ROOT / "config.yaml", scale="quick")
+    job = hc.train_job(config, env_name, algo, seed=0)
+    episodes = max(job["episodes"], math.ceil(updates / updates_per_episode) + job["warmup_episodes"])
+    env = gym.make(envs.register(env_name, job["env_class"]).gym_id, **job["env_kwargs"])
+    agent = agents.make(algo, env.observation_space, env.action_space, **job["agent"])
+    started = time.process_time()
+    log = train.run(env, agent, episodes=episodes, warmup_episodes=job["warmup_episodes"],
+                    updates_per_episode=updates_per_episode, batch_size=job["batch_size"],
+                    replay_size=job["replay_size"], seed=0, log_every=10**9, progress=False,
+                    evaluator=jobs.evaluator(job), eval_every=max(1, episodes // 6))
+    curve = log["eval_return"].sel(selection="mean")
+    return {"env": env_name, "algo": algo, "updates_per_episode": updates_per_episode,
+            "episodes": episodes, "cpu_s": time.process_time() - started,
+            "train_cpu_s": [float(x) for x in log["eval_train_wall_time"].values],
+            "updates": [int(x) for x in log["eval_updates"].values],
+            "return": [float(x) for x in curve.values]}
+
+
+def references(env_name: str) -> dict:
+    from hypember import config as hc, jobs
+
+    config = hc.load(ROOT / "config.yaml", scale="quick")
+    out = {}
+    for ref in hc.references(config):
+        job = hc.reference_eval_job(config, env_name, ref)
+        point = jobs.evaluator(job)(jobs.policy({**job, "env_kwargs": job["eval_env_kwargs"]}))
+        out[ref] = float(point["eval_return"][0])
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env", default="ks")
+    ap.add_argument("--agents", default="td3,hyperl,sunrise")
+    ap.add_argument("--updates-per-episode", default="25,100,250")
+    ap.add_argument("--runs", help="agent:updates_per_episode,... instead of every agent x setting")
+    ap.add_argument("--updates", type=int, default=15000, help="updates of every run (at least quick's episodes)")
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args(argv)
+    settings = [(a, int(u)) for a in args.agents.split(",") for u in args.updates_per_episode.split(",")]
+    if args.runs:
+        settings = [(a, int(u)) for a, u in (r.split(":") for r in args.runs.split(","))]
+    refs = references(args.env)
+    with ProcessPoolExecutor(args.jobs) as pool:
+        futures = [pool.submit(run, args.env, a, u, args.updates) for a, u in settings]
+        runs = [f.result() for f in futures]
+    command = " ".join(["python benchmarks/study_budget.py", *(argv if argv is not None else sys.argv[1:])])
+    lines = [f"Return against training seconds (one core per run) on {args.env} (`{command}`): the quick scale's seed-0 training job with its updates per episode changed, "
+             f"evaluated on the training evaluation's 10 pinned full-length episodes (mean selection). "
+             f"On these episodes classical control earns {refs['classical']:.1f} and zero action "
+             f"{refs['zero']:.1f}; 2 x classical is {2 * refs['classical']:.1f}.", "",
+             "| agent | updates / episode | episodes | CPU-s at the evaluations | updates at the evaluations "
+             "| return at the evaluations | best | last |", "|---" * 8 + "|"]
+    for r in runs:
+        lines.append(f"| {r['algo']} | {r['updates_per_episode']} | {r['episodes']} | "
+                     f"{', '.join(f'{s:.0f}' for s in r['train_cpu_s'])} | "
+                     f"{', '.join(str(u) for u in r['updates'])} | "
+                     f"{', '.join(f'{x:.0f}' for x in r['return'])} | {max(r['return']):.0f} | {r['return'][-1]:.0f} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    out = ROOT / "benchmarks" / "results" / f"study_budget_{args.env}"
+    out.with_suffix(".md").write_text(text)
+    out.with_suffix(".json").write_text(json.dumps({"references": refs, "runs": runs}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
