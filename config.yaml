@@ -195,6 +195,15 @@ scales:
       hyperl: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
                actor_lr: 1.0e-4, critic_lr: 3.0e-4}
     robustness: {episodes: 10}
+  long:
+    # One night on 2 cores (issue 13): the quick scale with 4x its training episodes, the budget
+    # that the quick run's evaluation curves extrapolate to (REPRODUCTION.md) and that
+    # benchmarks/study_budget.py measured (benchmarks/results/study_budget_ks.md). Estimated 4 h
+    # from quick's per-rule times (docs/speed.md); not yet run.
+    base: quick
+    training:
+      episodes: {ks: 800, gyre: 480}
+      eval_every: {ks: 100, gyre: 80}
   smoke:
     envs:
       ks: {kwargs: {max_steps: 60, burn_in: 20.0}, eval_kwargs: {max_steps: 60}}

@@ -122,10 +122,19 @@ def other_scale_problems(raw: dict, scale: str) -> list[str]:
     return problems
 
 
-def apply_scale(raw: dict, scale: str) -> dict:
-    """The base config with scale `scale`'s overlay deep-merged in."""
-    config = deep_merge({k: v for k, v in raw.items() if k != "scales"}, raw["scales"][scale],
-                        f"scales.{scale}")
+def apply_scale(raw: dict, scale: str, _seen: tuple = ()) -> dict:
+    """The base config with scale `scale`'s overlay deep-merged in; a scale with `base: <other>`
+    is merged onto that scale instead (e.g. `long` is `quick` with more episodes)."""
+    if scale not in raw["scales"]:
+        raise ConfigError(f"config key 'scales.{_seen[-1]}.base': unknown scale '{scale}'" if _seen
+                          else f"config key 'scale': unknown scale '{scale}'")
+    if scale in _seen:
+        raise ConfigError(f"config key 'scales.{scale}.base': scales based on each other {[*_seen, scale]}")
+    overlay = dict(raw["scales"][scale])
+    parent = overlay.pop("base", None)
+    base = (apply_scale(raw, parent, (*_seen, scale)) if parent is not None
+            else {k: v for k, v in raw.items() if k != "scales"})
+    config = deep_merge(base, overlay, f"scales.{scale}")
     config["scale"] = scale
     return config
 

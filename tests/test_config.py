@@ -216,3 +216,15 @@ def test_the_figures_label_only_agents_the_package_builds():
     from hypember.figures import AGENT_LABELS
 
     assert set(AGENT_LABELS) <= set(agents.NAMES)  # a display name is optional
+
+
+def test_a_scale_can_be_based_on_another(raw):
+    long, quick = hc.resolve(raw, "long"), hc.resolve(raw, "quick")
+    assert long["training"]["episodes"] == {"ks": 800, "gyre": 480}
+    assert {k for k in long if long[k] != quick[k]} == {"scale", "training"}
+    assert {k for k in long["training"] if long["training"][k] != quick["training"][k]} == {"episodes", "eval_every"}
+    for base, key in (("huge", "scales.long.base"), ("long", "scales.long.base")):
+        bad = copy.deepcopy(raw)
+        bad["scales"]["long"]["base"] = base
+        with pytest.raises(hc.ConfigError, match=key):
+            hc.resolve(bad, "long")
