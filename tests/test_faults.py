@@ -50,10 +50,17 @@ def long_training(folder: Path) -> Path:
     return path
 
 
+def _default_sigint():
+    # a test suite started in the background (`pytest &`, nohup) inherits SIGINT ignored, and so
+    # would snakemake and its jobs: Ctrl-C must reach them as from a terminal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(project: Path, *args: str, cores: int = 1) -> subprocess.Popen:
     """snakemake in the background, in a session of its own (as a shell would start it)."""
     return subprocess.Popen(snakemake_cmd(*args, cores=cores), cwd=project, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
 
 
 def episodes_logged(project: Path) -> list[int]:
@@ -234,8 +241,9 @@ def test_corrupted_result_cube_stops_the_merge_naming_the_file(local_smoke, tmp_
 
 # ------------------------------------------------------------------ SIGINT during the sweeps
 @pytest.mark.slow
-def _interrupt_sweeps(project):
-    """Start the sweeps, Ctrl-C once one has finished and another runs; the finished ones' mtimes."""
+def test_sigint_during_sweeps_leaves_no_partial_file_and_the_rerun_only_finishes(trained, tmp_path):
+    project = shutil.copytree(trained, tmp_path / "project", symlinks=True)
+    train_mtime = (project / CURVE).stat().st_mtime_ns
     sweep_logs = [Path(s.replace("/sweep/", "/logs/sweep/")).with_suffix(".log") for s in SWEEPS]
 
     def one_done_one_running():
@@ -255,18 +263,7 @@ def _interrupt_sweeps(project):
     except subprocess.TimeoutExpired:
         kill_tree(proc)
         raise AssertionError("snakemake did not stop within 120 s of SIGINT")
-    return {s: (project / s).stat().st_mtime_ns for s in SWEEPS if (project / s).exists()}
-
-
-def test_sigint_during_sweeps_leaves_no_partial_file_and_the_rerun_only_finishes(trained, tmp_path):
-    # A smoke sweep takes seconds: the running one may finish before the signal reaches it. Then
-    # nothing was interrupted and the scenario is tried again on a fresh copy (at most 3 times).
-    for attempt in range(3):
-        project = shutil.copytree(trained, tmp_path / f"project{attempt}", symlinks=True)
-        train_mtime = (project / CURVE).stat().st_mtime_ns
-        finished = _interrupt_sweeps(project)
-        if len(finished) < len(SWEEPS):
-            break
+    finished = {s: (project / s).stat().st_mtime_ns for s in SWEEPS if (project / s).exists()}
     assert finished and len(finished) < len(SWEEPS)
 
     results = project / "results" / "smoke"
