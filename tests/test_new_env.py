@@ -15,7 +15,6 @@ import gymnasium as gym
 import numpy as np
 import xarray as xr
 import yaml
-from gymnasium.utils import seeding
 
 from hypember.envs import EnvSpec, ObservedMuMisspecification
 
@@ -33,11 +32,6 @@ class OscillatorVecEnv(ObservedMuMisspecification, EnvSpec):
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, self.num_envs)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
-
-    def reset(self, *, seed=None, options=None):
-        if seed is not None:
-            self.np_random, _ = seeding.np_random(seed)
-        return self.reset_from(self.np_random, seed, options)
 
     def reset_from(self, rng, seed, options):
         n, options = self.num_envs, dict(options or {})

@@ -19,6 +19,7 @@ import numbers
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.utils import seeding
 
 
 def check(ok: bool, name: str, value, allowed: str) -> None:
@@ -67,6 +68,17 @@ class EnvSpec(gym.vector.VectorEnv):
     final_info: tuple = ()      # info keys recorded at each episode's end as final_<key>
     classical_settings: tuple = ()  # keys of the classical controller's settings (config.yaml)
     case_reset_keys: tuple = ()  # reset options a fixed case must pin (what its figure draws)
+
+    def reset(self, *, seed=None, options=None):
+        """Seed (when given) and draw the n episodes: ``reset_from`` with this env's generator."""
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        return self.reset_from(self.np_random, seed, options)
+
+    def reset_from(self, rng, seed, options):
+        """Draw the n episodes from the generator ``rng`` (shared with a single-env view); the
+        reset options pin parts of them. Returns (obs, info)."""
+        raise NotImplementedError
 
     def pinned_episodes(self) -> tuple[dict, dict]:
         """(reset options, constructor-kwargs overrides) that replay the current episodes exactly."""

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
 from hypember.envs import BatchView, EnvSpec, check, check_kinds
@@ -92,19 +91,13 @@ class GyreVecEnv(EnvSpec):
         self.physics_mu = None
         self._pos = None
 
-    def reset(self, *, seed=None, options=None):
+    def reset_from(self, rng, seed, options):
         """Draw start, target and mu = (beta, omega) for the n episodes.
 
         options (each key optional, leading axis n, or one pair broadcast): "mu" (n, 2) within
         beta_range x omega_range, "start" and "target" (n, 2) within x_range x y_range. All draws
         are made even for pinned values (common random numbers).
         """
-        if seed is not None:
-            self.np_random, _ = seeding.np_random(seed)
-        return self.reset_from(self.np_random, seed, options)
-
-    def reset_from(self, rng, seed, options):
-        """reset() drawing from the generator ``rng`` (shared with a single-env view)."""
         options = dict(options or {})
         unknown = set(options) - {"mu", "start", "target"}
         check(not unknown, "options", sorted(unknown), "keys among 'mu', 'start', 'target'")

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector.vector_env import AutoresetMode
 
 from hypember.envs import BatchView, EnvSpec, ObservedMuMisspecification, check, check_kinds
@@ -157,19 +156,13 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
         self._y = None
 
     # ------------------------------------------------------------------ reset
-    def reset(self, *, seed=None, options=None):
+    def reset_from(self, rng, seed, options):
         """Draw mu and the initial condition for all n episodes, burn in, return the first obs.
 
         options (each key optional, leading axis n): "mu" (n,) within mu_range, "u0" (n, N) the
         burn-in's starting field. The draws are made even for pinned values, so pinning one key
         leaves the other draws unchanged (common random numbers).
         """
-        if seed is not None:
-            self.np_random, _ = seeding.np_random(seed)
-        return self.reset_from(self.np_random, seed, options)
-
-    def reset_from(self, rng, seed, options):
-        """reset() drawing from the generator ``rng`` (shared with a single-env view)."""
         options = dict(options or {})
         unknown = set(options) - {"mu", "u0"}
         check(not unknown, "options", sorted(unknown), "keys among 'mu', 'u0'")
