@@ -187,23 +187,32 @@ scales:
       updates_per_episode: {ks: 25, gyre: 100}
       eval_every: {ks: 25, gyre: 20}
     algorithms:
-      # policy_delay 2 for the ensembles (compute: halves the actor cost at quick size)
+      # Exploration, measured by benchmarks/study_budget.py (README, "What quick overrides"): the TD3
+      # family explores with N(0, 0.3) (paper 0.1) and the ensembles' entropy coefficients learn at
+      # 1e-3 (paper 1e-4), which took KS after 4,975 updates from about -1,000 to -80..-170.
+      # Compute, for the hour: ensembles of 3 (paper 5; 0.6x the cost, KS returns within one
+      # seed's noise) updating their actors every 2nd update (halves the actor cost).
+      td3: {explore_noise: 0.3}
+      polyl0_td3: {explore_noise: 0.3}
       sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4,
-                policy_delay: 2}
+                policy_delay: 2, alpha_lr: 1.0e-3, ensemble_size: 3}
       hypember: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
-                 actor_lr: 1.0e-4, critic_lr: 3.0e-4, policy_delay: 2}
+                 actor_lr: 1.0e-4, critic_lr: 3.0e-4, policy_delay: 2, alpha_lr: 1.0e-3, ensemble_size: 3}
       hyperl: {actor: {trunk: [128], blocks: 0, generated: [64]}, critic: {trunk: [128], blocks: 0, generated: [64]},
-               actor_lr: 1.0e-4, critic_lr: 3.0e-4}
+               actor_lr: 1.0e-4, critic_lr: 3.0e-4, explore_noise: 0.3}
     robustness: {episodes: 10}
   long:
-    # One night on 2 cores (issue 13): the quick scale with 4x its training episodes, the budget
-    # that the quick run's evaluation curves extrapolate to (REPRODUCTION.md) and that
-    # benchmarks/study_budget.py measured (benchmarks/results/study_budget_ks.md). Estimated 4 h
-    # from quick's per-rule times (docs/speed.md); not yet run.
+    # An evening on 2 cores (issue 13): the quick scale with 3x its training episodes and the
+    # paper's ensembles of 5, the budget at which benchmarks/study_budget.py's gyre runs reach
+    # 2x classical control (benchmarks/results/study_budget_gyre*.md). Estimated 3.5 h from quick's
+    # per-rule times (docs/speed.md).
     base: quick
     training:
-      episodes: {ks: 800, gyre: 480}
-      eval_every: {ks: 100, gyre: 80}
+      episodes: {ks: 600, gyre: 360}
+      eval_every: {ks: 75, gyre: 60}
+    algorithms:
+      sunrise: {ensemble_size: 5}
+      hypember: {ensemble_size: 5}
   smoke:
     envs:
       ks: {kwargs: {max_steps: 60, burn_in: 20.0}, eval_kwargs: {max_steps: 60}}

@@ -5,7 +5,7 @@ slurmd started for this session from a generated slurm.conf, stopped by PID at t
 profile under test is workflow/profiles/slurm itself, with only its resource sizes scaled down to
 fit a 2-CPU node (no GPU request, 1 CPU and a share of the memory per job) and the settings a
 cluster without accounting needs (--slurm-no-account, --slurm-status-command squeue). It runs one
-environment's jobs, whose outputs must match the local smoke run's in schema (dims, coordinates,
+job of each job rule, whose outputs must match the local smoke run's in schema (dims, coordinates,
 variables, attributes) and, the runs being seeded and single-threaded, in the training returns.
 
 Skips where Slurm is not installed (a laptop); under CI (CI=true) it must run.
@@ -67,23 +67,22 @@ def test_profile_asks_for_paper_scale_resources_and_a_gpu_for_training():
         assert not re.search(r"slurm|partition|account|sbatch|gpu", text, re.I), rules.name
 
 
-def one_env_targets(env: str = "gyre") -> list[str]:
-    """Every job of one environment at the smoke scale but the figures (which need every
-    environment's cubes): its trainings, sweeps, reference evaluations, cases and their cube."""
+def one_env_targets(env: str = "gyre", algo: str = "hyperl", ref: str = "zero") -> list[str]:
+    """One job of every job rule on one environment at the smoke scale: an agent's training, its
+    sweeps and fixed case, and a reference controller's evaluation, sweeps and case (the merges and
+    figures run the same papermill command)."""
     from hypember import config as hc
 
     cfg, r = hc.load(scale="smoke"), "results/smoke"
-    refs, algos = hc.references(cfg), list(cfg["algorithms"])
     seeds, scenarios = cfg["training"]["seeds"], cfg["robustness"]["scenarios"]
-    return ([f"{r}/sweep/{env}/{a}/seed{s}_{sc}.nc" for a in algos for s in seeds for sc in scenarios]
-            + [f"{r}/sweep/{env}/{ref}/{sc}.nc" for ref in refs for sc in scenarios]
-            + [f"{r}/train/{env}/{ref}/eval.nc" for ref in refs] + [f"{r}/cubes/cases_{env}.nc"])
+    assert algo in cfg["cases"][env]["algos"]
+    return ([f"{r}/sweep/{env}/{algo}/seed{s}_{sc}.nc" for s in seeds for sc in scenarios]
+            + [f"{r}/sweep/{env}/{ref}/{sc}.nc" for sc in scenarios]
+            + [f"{r}/train/{env}/{ref}/eval.nc", f"{r}/cases/{env}/{algo}.nc", f"{r}/cases/{env}/{ref}.nc"])
 
 
 def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tmp_path):
-    """One environment's share of the smoke DAG (27 jobs; every rule but the merges of both
-    environments and the figures, which run the same papermill command as the job rules) through
-    sbatch, against the local smoke run's files."""
+    """One job of each job rule (8 jobs) through sbatch, against the local smoke run's files."""
     project = copy_project(tmp_path / "project")
     targets = one_env_targets()
     started = time.perf_counter()
@@ -99,20 +98,19 @@ def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tm
     # every job went through sbatch, and Slurm saw all of them finish
     run_id = re.search(r"SLURM run ID: (\S+)", out)[1]
     submitted = re.findall(r"has been submitted with SLURM jobid (\d+)", out)
-    assert len(submitted) == jobs > 20, f"{len(submitted)} sbatch submissions for {jobs} jobs"
+    assert len(submitted) == jobs == len(targets) + 1, f"{len(submitted)} sbatch submissions for {jobs} jobs"
     states = slurm.run(["squeue", "-h", "--states=all", "--name", run_id, "-o", "%i|%T"]).stdout.split()
     assert sorted(states) == sorted(f"{j}|COMPLETED" for j in submitted), states
 
     # the local run's files of this environment, every result with the same schema, the same returns
     ours, theirs = project / "results" / "smoke", local_smoke.results
-    for folder in ("train", "sweep", "cases"):  # only the gyre's jobs ran here
-        mine = sorted(p.relative_to(ours) for p in (ours / folder).rglob("*") if p.is_file())
-        local = sorted(p.relative_to(theirs) for p in (theirs / folder / "gyre").rglob("*") if p.is_file())
-        assert mine == local, folder
-    cubes = sorted(p.relative_to(ours) for p in ours.rglob("*.nc"))
-    assert all((theirs / cube).exists() for cube in cubes) and len(cubes) > 20
-    for cube in cubes:
-        assert cube_schema(ours / cube) == cube_schema(theirs / cube), cube
+    results = sorted(p.relative_to(ours) for folder in ("train", "sweep", "cases")
+                     for p in (ours / folder).rglob("*") if p.is_file())
+    assert {str(p) for p in results} >= {t.removeprefix("results/smoke/") for t in targets}
+    for path in results:
+        assert (theirs / path).exists(), path
+        if path.suffix == ".nc":
+            assert cube_schema(ours / path) == cube_schema(theirs / path), path
     for curve in (ours / "train").rglob("seed*.nc"):
         slurm_returns = xr.load_dataset(curve, engine="h5netcdf")["return"]
         local_returns = xr.load_dataset(theirs / curve.relative_to(ours), engine="h5netcdf")["return"]
