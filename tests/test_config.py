@@ -161,7 +161,7 @@ def test_wrong_family_is_rejected_before_any_job(raw):
     bad = copy.deepcopy(raw)  # complete and consistent, but not what the name td3 means
     bad["algorithms"]["td3"] = copy.deepcopy(raw["algorithms"]["sunrise"])
     with pytest.raises(hc.ConfigError) as info:
-        jobs.preflight(hc.resolve(bad))
+        jobs.preflight(hc.resolve(bad, "paper"))
     assert "'algorithms.td3'" in str(info.value) and "'family' must be 'td3'" in str(info.value)
 
 
@@ -220,9 +220,13 @@ def test_the_figures_label_only_agents_the_package_builds():
 
 def test_a_scale_can_be_based_on_another(raw):
     long, quick = hc.resolve(raw, "long"), hc.resolve(raw, "quick")
-    assert long["training"]["episodes"] == {"ks": 800, "gyre": 480}
-    assert {k for k in long if long[k] != quick[k]} == {"scale", "training"}
-    assert {k for k in long["training"] if long["training"][k] != quick["training"][k]} == {"episodes", "eval_every"}
+    overlay = {k: v for k, v in raw["scales"]["long"].items() if k != "base"}
+    # long is quick with long's own overrides on top, and nothing else changed
+    assert {k for k in long if long[k] != quick[k]} == {"scale"} | set(overlay)
+    assert {k for k in long["training"] if long["training"][k] != quick["training"][k]} == set(overlay["training"])
+    assert long["training"]["episodes"] == overlay["training"]["episodes"] != quick["training"]["episodes"]
+    for algo, changed in overlay.get("algorithms", {}).items():
+        assert long["algorithms"][algo] == {**quick["algorithms"][algo], **changed}
     for base, key in (("huge", "scales.long.base"), ("long", "scales.long.base")):
         bad = copy.deepcopy(raw)
         bad["scales"]["long"]["base"] = base
