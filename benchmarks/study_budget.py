@@ -1,15 +1,17 @@
 """Return against CPU-seconds for a few training settings per agent (issue 13's study; not in CI).
 
     python benchmarks/study_budget.py [--env ks] [--agents td3,hyperl,sunrise]
-                                      [--updates-per-episode 25,100,250] [--runs td3:25,...]
-                                      [--updates 15000] [--jobs 2]
+                                      [--updates-per-episode 25,100,250]
+                                      [--runs td3:25,td3:100:agent.explore_noise=0.3;agent.gamma=0.995,...]
+                                      [--seeds 0,1,2] [--updates 15000] [--jobs 2] [--name _explore]
 
-Each run is the quick scale's training job of seed 0 with one setting changed: the updates per
-episode (the update-to-data ratio; 25 is quick's KS setting, 250 one update per environment step
-of its 250-step training episodes), for as many episodes as `--updates` updates need (at least
-quick's). Every sixth of the run the deterministic policy is evaluated on the training evaluation's
+Each run is the quick scale's training job (seed 0, or each of --seeds) with its updates per
+episode changed and, after a second colon, any keys of the job slice set (agent.<hparam>,
+env_kwargs.<kwarg>, ...). The updates per episode are the update-to-data ratio (25 is quick's KS
+setting, 250 one update per environment step of its 250-step training episodes); a run lasts as
+many episodes as `--updates` updates need (at least quick's). Every sixth of the run the deterministic policy is evaluated on the training evaluation's
 10 pinned full-length episodes (the `mean` selection), and the classical controller and zero action
-once on the same episodes. Prints and writes (benchmarks/results/study_budget_<env>.md and .json)
+once on the same episodes. Prints and writes (benchmarks/results/study_budget_<env><name>.md and .json)
 each run's evaluation curve against its training CPU-seconds (one thread per run, `--jobs` runs at
 a time), so settings compare at equal cost.
 """
