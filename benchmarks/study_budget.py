@@ -9,11 +9,12 @@ Each run is the quick scale's training job (seed 0, or each of --seeds) with its
 episode changed and, after a second colon, any keys of the job slice set (agent.<hparam>,
 env_kwargs.<kwarg>, ...). The updates per episode are the update-to-data ratio (25 is quick's KS
 setting, 250 one update per environment step of its 250-step training episodes); a run lasts as
-many episodes as `--updates` updates need (at least quick's). Every sixth of the run the deterministic policy is evaluated on the training evaluation's
-10 pinned full-length episodes (the `mean` selection), and the classical controller and zero action
-once on the same episodes. Prints and writes (benchmarks/results/study_budget_<env><name>.md and .json)
-each run's evaluation curve against its training CPU-seconds (one thread per run, `--jobs` runs at
-a time), so settings compare at equal cost.
+many episodes as `--updates` updates need (at least quick's). Every sixth of the run the
+deterministic policy is evaluated on the training evaluation's 10 pinned full-length episodes (the
+`mean` selection), and the classical controller and zero action once on the same episodes. Prints
+and writes (benchmarks/results/study_budget_<env><name>.md and .json) each run's evaluation curve
+against its training CPU-seconds (one thread per run, `--jobs` runs at a time), so settings compare
+at equal cost.
 """
 from __future__ import annotations
 
@@ -112,6 +113,7 @@ def main(argv=None) -> int:
         futures = [pool.submit(run, args.env, a, int(u), args.updates, o, seed)
                    for a, u, o in settings for seed in seeds]
         runs = [f.result() for f in futures]
+
     def success(ref):
         return f" (success {refs[ref + '_success']:.0%})" if ref + "_success" in refs else ""
 

@@ -67,7 +67,7 @@ def test_profile_asks_for_paper_scale_resources_and_a_gpu_for_training():
         assert not re.search(r"slurm|partition|account|sbatch|gpu", text, re.I), rules.name
 
 
-def one_env_targets(env: str = "gyre", algo: str = "hyperl", ref: str = "zero") -> list[str]:
+def one_job_per_rule(env: str = "gyre", algo: str = "hyperl", ref: str = "zero") -> list[str]:
     """One job of every job rule on one environment at the smoke scale: an agent's training, its
     sweeps and fixed case, and a reference controller's evaluation, sweeps and case (the merges and
     figures run the same papermill command)."""
@@ -84,7 +84,7 @@ def one_env_targets(env: str = "gyre", algo: str = "hyperl", ref: str = "zero") 
 def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tmp_path):
     """One job of each job rule (8 jobs) through sbatch, against the local smoke run's files."""
     project = copy_project(tmp_path / "project")
-    targets = one_env_targets()
+    targets = one_job_per_rule()
     started = time.perf_counter()
     done = run_snakemake(project, *targets, *slurm_args(slurm, tmp_path), "--config", "scale=smoke",
                          env=slurm.env, timeout=1500)
