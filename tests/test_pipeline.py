@@ -8,6 +8,9 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 import xarray as xr
@@ -195,3 +198,24 @@ def test_one_target_builds_only_what_it_needs(smoke):
     figure = "results/smoke/figures/training_gyre.png"
     out = snakemake("-n", figure, "--config", "scale=smoke", "--forcerun", "fig_training")
     assert set(job_counts(out)) == {"fig_training"}
+
+
+def test_run_notebook_injects_the_parameters_and_stops_the_kernel(tmp_path):
+    """The rules' papermill call: YAML parameters injected, outputs kept, no kernel left behind."""
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nb.cells = [nbformat.v4.new_code_cell("x = None", metadata={"tags": ["parameters"]}),
+                nbformat.v4.new_code_cell("import os\nprint(os.getpid(), x['level'] * 2)")]
+    nbformat.write(nb, tmp_path / "in.ipynb")
+    done = subprocess.run([sys.executable, "-m", "hypember.run_notebook", "in.ipynb", "out.ipynb",
+                           "{x: {level: 0.2}}"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    printed = nbformat.read(tmp_path / "out.ipynb", as_version=4).cells[-1].outputs[0]["text"]
+    pid, doubled = printed.split()
+    assert float(doubled) == 0.4
+    assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
+    wrong = subprocess.run([sys.executable, "-m", "hypember.run_notebook", "in.ipynb"], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=60)
+    assert wrong.returncode == 2 and "NOTEBOOK EXECUTED PARAMETERS_YAML" in wrong.stderr

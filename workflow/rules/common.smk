@@ -83,10 +83,11 @@ def parameters(**values):
     return yaml.safe_dump(values, default_flow_style=True, width=float("inf")).strip()
 
 
-# papermill: the executed notebook is a log (it survives a failure with its traceback), the
+# papermill (hypember/run_notebook.py: its command line, with the kernel stopped at once after the
+# last cell): the executed notebook is a log (it survives a failure with its traceback), the
 # cell output streams to a text log you can `tail -f`, numpy and torch get the job's threads.
 PAPERMILL = (
     "export OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads}; "
-    "papermill {input.notebook:q} {log.notebook:q} -k python3 --cwd . --log-output "
-    "--no-progress-bar -y {params.papermill:q} > {log.text:q} 2>&1"
+    "python -m hypember.run_notebook {input.notebook:q} {log.notebook:q} {params.papermill:q} "
+    "> {log.text:q} 2>&1"
 )
