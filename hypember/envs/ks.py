@@ -270,17 +270,22 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
             c_all = ds.sel(algo=algo)
             conditions = c_all["condition"].values
             fig, axes = plt.subplots(4, len(conditions), figsize=(3.2 * len(conditions), 8),
-                                     squeeze=False, sharex=True)
+                                     squeeze=False, sharex=True, sharey="row")
             for j, condition in enumerate(conditions):
                 c = c_all.sel(condition=condition).dropna("step", how="all")
                 t = c["step"].values
-                axes[0, j].pcolormesh(t, c["x"], c["y"].T, cmap="RdBu_r", vmin=-3, vmax=3, shading="auto")
+                field = axes[0, j].pcolormesh(t, c["x"], c["y"].T, cmap="RdBu_r", vmin=-3, vmax=3,
+                                              shading="auto")
                 axes[1, j].plot(t, c["obs"].isel(obs_dim=slice(0, -1)))  # the sensors: all but mu
                 axes[2, j].plot(t, c["action"])
-                axes[3, j].pcolormesh(t, c["x"], abs(c["y"]).T, cmap="magma", vmin=0, vmax=3, shading="auto")
+                error = axes[3, j].pcolormesh(t, c["x"], abs(c["y"]).T, cmap="magma", vmin=0, vmax=3,
+                                              shading="auto")
                 axes[0, j].set_title(condition)
-            for i, name in enumerate(["y(x, t)", "sensors", "actions", "|error|"]):
+            for i, name in enumerate(["x", "sensors", "actions", "x"]):
                 axes[i, 0].set_ylabel(name)
+            # one colour scale per field row (the same limits in every column), beside the last
+            for row, mesh, name in ((0, field, "y(x, t)"), (3, error, "|error| = |y(x, t)|")):
+                fig.colorbar(mesh, cax=axes[row, -1].inset_axes([1.04, 0.0, 0.04, 1.0]), label=name)
             axes[-1, 0].set_xlabel("RL step")
             fig.suptitle(f"{label(algo)} on the KS case")
             save(fig, f"ks_case_{algo}")
