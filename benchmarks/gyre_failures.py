@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +52,8 @@ def rollout(venv, options, policy, tail: int = 100):
     dists, speeds = np.array(dists)[-tail:], np.array(speeds)[-tail:]
     failed = ~success
     hovering = np.array(states)[-tail:][:, failed].reshape(-1, obs.shape[1])  # failed: live to the end
-    with np.errstate(invalid="ignore"):
+    with warnings.catch_warnings():  # episodes that ended before the tail have no tail mean
+        warnings.simplefilter("ignore", RuntimeWarning)
         return (dist_part, act_part, success, np.nanmean(dists, axis=0), np.nanmean(speeds, axis=0),
                 hovering, float(np.nanmean(np.array(costs)[-tail:][:, failed])) if failed.any() else np.nan)
 
