@@ -204,7 +204,7 @@ scales:
   long:
     # An evening on 2 cores (issue 13): the quick scale with 3x its training episodes and the
     # paper's ensembles of 5, the budget at which benchmarks/study_budget.py's gyre runs reach
-    # 2x classical control (benchmarks/results/study_budget_gyre*.md). Estimated 3.5 h from quick's
+    # 2x classical control (benchmarks/results/study_budget_gyre*.md). Estimated 4 h from quick's
     # per-rule times (docs/speed.md).
     base: quick
     training:
