@@ -201,21 +201,36 @@ def test_one_target_builds_only_what_it_needs(smoke):
 
 
 def test_run_notebook_injects_the_parameters_and_stops_the_kernel(tmp_path):
-    """The rules' papermill call: YAML parameters injected, outputs kept, no kernel left behind."""
+    """The rules' papermill call: YAML parameters injected, outputs kept, no kernel left behind;
+    a failing cell exits 1 with its traceback and leaves the executed notebook with the error."""
     import nbformat
 
-    nb = nbformat.v4.new_notebook()
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    nb.cells = [nbformat.v4.new_code_cell("x = None", metadata={"tags": ["parameters"]}),
-                nbformat.v4.new_code_cell("import os\nprint(os.getpid(), x['level'] * 2)")]
-    nbformat.write(nb, tmp_path / "in.ipynb")
-    done = subprocess.run([sys.executable, "-m", "hypember.run_notebook", "in.ipynb", "out.ipynb",
-                           "{x: {level: 0.2}}"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    def notebook(name, code):
+        nb = nbformat.v4.new_notebook()
+        nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+        nb.cells = [nbformat.v4.new_code_cell("x = None", metadata={"tags": ["parameters"]}),
+                    nbformat.v4.new_code_cell(code)]
+        nbformat.write(nb, tmp_path / name)
+
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "hypember.run_notebook", *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120)
+
+    notebook("ok.ipynb", "import os\nprint(os.getpid(), x['level'] * 2)")
+    done = run("ok.ipynb", "out.ipynb", "{x: {level: 0.2}}")
     assert done.returncode == 0, done.stderr[-3000:]
     printed = nbformat.read(tmp_path / "out.ipynb", as_version=4).cells[-1].outputs[0]["text"]
     pid, doubled = printed.split()
     assert float(doubled) == 0.4
     assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
-    wrong = subprocess.run([sys.executable, "-m", "hypember.run_notebook", "in.ipynb"], cwd=tmp_path,
-                           capture_output=True, text=True, timeout=60)
+
+    notebook("bad.ipynb", "raise OSError(f'results/model.pt: unreadable ({x})')")
+    failed = run("bad.ipynb", "bad_out.ipynb", "{x: 3}")
+    assert failed.returncode == 1
+    assert "OSError: results/model.pt: unreadable (3)" in failed.stderr
+    errors = [o for o in nbformat.read(tmp_path / "bad_out.ipynb", as_version=4).cells[-1].outputs
+              if o["output_type"] == "error"]
+    assert errors and errors[0]["ename"] == "OSError"
+
+    wrong = run("ok.ipynb")
     assert wrong.returncode == 2 and "NOTEBOOK EXECUTED PARAMETERS_YAML" in wrong.stderr
