@@ -4,20 +4,23 @@
 
 Rolls out each trained agent of a scale (results/<scale>/train/gyre/<algo>/seed<k>.pt, the
 deterministic `mean` selection), the classical controller and zero action on the training
-evaluation's pinned full-length episodes, and prints per policy: the return split into its
-distance part (sum of d^2) and its action part (sum of 0.4 |a|^2), the success rate, and for the
-episodes that end more than the target radius away, the mean distance to the target and the mean
-|a| over their last 100 steps (|a| = 1 is full speed along an axis, sqrt 2 the box's corner), and
-for an agent the mean over its critics of Q(s, pi(s)) in those hovering states beside what hovering
-forever costs, the mean per-step cost there over (1 - gamma). Writes
-benchmarks/results/gyre_failures_<scale>.md.
+evaluation's pinned full-length episodes, and prints per policy:
+- the return, split into its distance part (the sum of d^2) and its action part (the sum of
+  0.4 |a|^2), both means over all episodes, and the success rate;
+- for the failed episodes (those that never reach the target, so run all 801 steps), over their
+  last 100 steps: the distance to the target (mean and std within the episode: a small std is
+  hovering, not circling) and the mean |a| (1 is full speed along an axis, sqrt 2 the box's corner);
+- for an agent, in those hovering states: the mean over its critics (TD3's twins, an ensemble's N)
+  of Q(s, pi(s)), what hovering forever would cost (the mean per-step cost there over 1 - gamma:
+  discounted, not the rest of the episode), and the share of states where the critics prefer
+  classical control's action (full speed straight at the target) to the policy's.
+Writes benchmarks/results/gyre_failures_<scale>.md.
 """
 from __future__ import annotations
 
 import argparse
 import os
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,37 +28,49 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+TAIL = 100
 
 
-def rollout(venv, options, policy, tail: int = 100):
-    """Every pinned episode to its end: distance and action parts of the return, success, and the
-    mean distance and |a| over the last `tail` steps of each episode."""
+def rollout(venv, options, policy):
+    """Every pinned episode to its end: (distance part, action part, success, per-step distance
+    (step, episode), per-step |a|, per-step cost, per-step observation), live steps only."""
     obs, _ = venv.reset(seed=0, options=options)
     n = obs.shape[0]
-    live, success = np.ones(n, bool), np.zeros(n, bool)
-    dist_part, act_part = np.zeros(n), np.zeros(n)
-    dists, speeds, states, costs = [], [], [], []
-    cost = venv.action_cost
+    live, success, ret = np.ones(n, bool), np.zeros(n, bool), np.zeros(n)
+    steps = []
     while live.any():
         a = np.clip(policy(obs), -1.0, 1.0)
-        d = np.sqrt(np.sum(obs[:, :2] ** 2, axis=1))  # obs = [dx, dy, zeta, beta, omega]
-        step_cost = d**2 + cost * np.sum(a**2, axis=1)
-        dist_part += live * d**2
-        act_part += live * cost * np.sum(a**2, axis=1)
-        dists.append(np.where(live, d, np.nan))
-        speeds.append(np.where(live, np.sqrt(np.sum(a**2, axis=1)), np.nan))
-        states.append(obs.copy())
-        costs.append(np.where(live, step_cost, np.nan))
-        obs, _, terminated, truncated, _ = venv.step(a)
+        d2 = np.sum(obs[:, :2].astype(float) ** 2, axis=1)  # obs = [dx, dy, zeta, beta, omega]
+        act = venv.action_cost * np.sum(a**2, axis=1)
+        steps.append((live.copy(), d2, act, np.sqrt(np.sum(a**2, axis=1)), obs.copy()))
+        obs, reward, terminated, truncated, _ = venv.step(a)
+        ret += reward  # a finished episode's reward is 0
         success |= live & terminated
         live &= ~(terminated | truncated)
-    dists, speeds = np.array(dists)[-tail:], np.array(speeds)[-tail:]
-    failed = ~success
-    hovering = np.array(states)[-tail:][:, failed].reshape(-1, obs.shape[1])  # failed: live to the end
-    with warnings.catch_warnings():  # episodes that ended before the tail have no tail mean
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return (dist_part, act_part, success, np.nanmean(dists, axis=0), np.nanmean(speeds, axis=0),
-                hovering, float(np.nanmean(np.array(costs)[-tail:][:, failed])) if failed.any() else np.nan)
+    alive, d2, act, speed, states = (np.array(x) for x in zip(*steps))
+    dist_part, act_part = (alive * d2).sum(0), (alive * act).sum(0)
+    assert np.allclose(dist_part + act_part, -ret, rtol=1e-4), "the parts must add up to the return"
+    return dist_part, act_part, success, np.sqrt(d2), speed, d2 + act, states
+
+
+def row(name, agent, policy, classical, venv, options) -> str:
+    dist_part, act_part, success, dist, speed, cost, states = rollout(venv, options, policy)
+    failed = ~success  # these ran every step, so the last TAIL rows are theirs
+    cells = [name, f"{-(dist_part + act_part).mean():.1f}", f"{-dist_part.mean():.1f}",
+             f"{-act_part.mean():.1f}", f"{success.mean():.1f}"]
+    if not failed.any():
+        return "| " + " | ".join(cells + ["-"] * 5) + " |"
+    d, s = dist[-TAIL:, failed], speed[-TAIL:, failed]
+    cells += [" ".join(f"{m:.2f}±{v:.2f}" for m, v in zip(d.mean(0), d.std(0))),
+              " ".join(f"{m:.2f}" for m in s.mean(0))]
+    if agent is None:
+        return "| " + " | ".join(cells + ["-"] * 3) + " |"
+    hovering = states[-TAIL:, failed].reshape(-1, states.shape[-1])
+    q_policy = agent.q_values(hovering, policy(hovering)).mean(0)
+    q_classical = agent.q_values(hovering, classical(hovering)).mean(0)
+    forever = -cost[-TAIL:, failed].mean() / (1 - agent.hparams["gamma"])
+    cells += [f"{q_policy.mean():.1f}", f"{forever:.1f}", f"{np.mean(q_classical > q_policy):.0%}"]
+    return "| " + " | ".join(cells) + " |"
 
 
 def main() -> None:
@@ -77,36 +92,27 @@ def main() -> None:
                                                seed=job["eval_seed"])
     venv = make_vec("gyre", episodes, **kwargs)
     obs_space, act_space = venv.single_observation_space, venv.single_action_space
-    policies = {"classical": (controllers.make("classical", "gyre", act_space).act, None),
-                "zero": (lambda o: np.zeros((o.shape[0], 2)), None)}
+    classical = controllers.make("classical", "gyre", act_space).act
+    lines = [f"Gyre, scale `{args.scale}`, the training evaluation's {episodes} pinned full-length episodes "
+             f"(`python benchmarks/gyre_failures.py --scale {args.scale} --algos {args.algos} --seeds "
+             f"{args.seeds}`). Return and its parts: means over all episodes. Failed: the episodes that "
+             f"never reach the target, one entry each, over their last {TAIL} steps (distance: mean±std "
+             "within the episode). Q: mean over the critics in those states; hovering forever: the "
+             "discounted cost of staying there; classical preferred: the share of those states where "
+             "the critics rate full speed straight at the target above the policy's action.", "",
+             "| policy | return | distance part | action part | success | failed: distance to target | "
+             "failed: mean abs(a) | failed: Q(s, pi(s)) | failed: hovering forever | classical preferred |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines.append(row("classical", None, classical, classical, venv, options))
+    lines.append(row("zero", None, lambda o: np.zeros((o.shape[0], 2)), classical, venv, options))
     for algo in args.algos.split(","):
         for seed in map(int, args.seeds.split(",")):
             agent = agents.load(f"results/{args.scale}/train/gyre/{algo}/seed{seed}.pt", obs_space, act_space)
-            policies[f"{algo} seed {seed}"] = (lambda o, agent=agent: agent.act(o, mode="mean"), agent)
-
-    lines = [f"Gyre, scale `{args.scale}`, the training evaluation's {episodes} pinned full-length "
-             f"episodes (`python benchmarks/gyre_failures.py --scale {args.scale} --algos {args.algos} "
-             f"--seeds {args.seeds}`). Failed: the episodes that never reach the target; their "
-             "distance and |a| are means over their last 100 steps.", "",
-             "| policy | return | distance part | action part | success | failed: distance to target | "
-             "failed: mean abs(a) | failed: Q(s, pi(s)) | failed: hovering forever |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    gamma = job["agent"]["gamma"]
-    for name, (policy, agent) in policies.items():
-        dist_part, act_part, success, d_tail, a_tail, hovering, step_cost = rollout(venv, options, policy)
-        failed = ~success
-        q = forever = "-"
-        if agent is not None and len(hovering):
-            q = f"{agent.q_values(hovering, policy(hovering)).mean():.1f}"
-            forever = f"{-step_cost / (1 - gamma):.1f}"
-        lines.append(f"| {name} | {-(dist_part + act_part).mean():.1f} | {-dist_part.mean():.1f} | "
-                     f"{-act_part.mean():.1f} | {success.mean():.1f} | "
-                     f"{' '.join(f'{x:.2f}' for x in d_tail[failed]) or '-'} | "
-                     f"{' '.join(f'{x:.2f}' for x in a_tail[failed]) or '-'} | {q} | {forever} |")
+            lines.append(row(f"{algo} seed {seed}", agent, lambda o, agent=agent: agent.act(o, mode="mean"),
+                             classical, venv, options))
     text = "\n".join(lines) + "\n"
     print(text)
-    out = ROOT / "benchmarks" / "results" / f"gyre_failures_{args.scale}.md"
-    out.write_text(text)
+    (ROOT / "benchmarks" / "results" / f"gyre_failures_{args.scale}.md").write_text(text)
 
 
 if __name__ == "__main__":
