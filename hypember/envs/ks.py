@@ -283,9 +283,12 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
                 axes[0, j].set_title(condition)
             for i, name in enumerate(["x", "sensors", "actions", "x"]):
                 axes[i, 0].set_ylabel(name)
-            # one colour scale per field row (the same limits in every column), beside the last
-            for row, mesh, name in ((0, field, "y(x, t)"), (3, error, "|error| = |y(x, t)|")):
-                fig.colorbar(mesh, cax=axes[row, -1].inset_axes([1.04, 0.0, 0.04, 1.0]), label=name)
+            # one colour scale per field row (the same limits in every column), beside the last;
+            # its arrows: values beyond the limits are drawn at them
+            for row, mesh, name, extend in ((0, field, "y(x, t)", "both"),
+                                            (3, error, "|error| = |y(x, t)|", "max")):
+                fig.colorbar(mesh, cax=axes[row, -1].inset_axes([1.04, 0.0, 0.04, 1.0]), label=name,
+                             extend=extend)
             axes[-1, 0].set_xlabel("RL step")
             fig.suptitle(f"{label(algo)} on the KS case")
             save(fig, f"ks_case_{algo}")
