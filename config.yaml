@@ -7,6 +7,7 @@ runtime:
   device: auto        # auto | cpu | cuda (auto: CUDA when present)
   precision: fp32     # fp32 | bf16 (bfloat16 autocast of the networks)
   threads: 1          # torch threads per job (rules run with threads: 1)
+  compile: false      # torch.compile the networks (inductor): off, it loses on CPU at quick size (docs/speed.md)
 
 # Each environment is one class, which declares its gymnasium id, its noise and misspecification,
 # its classical controller and its fixed-case figure (hypember.envs.EnvSpec); a new one is its

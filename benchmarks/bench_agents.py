@@ -1,13 +1,16 @@
 """Agent update / action-selection benchmark (not run in CI).
 
-    python benchmarks/bench_agents.py [--quick-only] [--threads 1] [--naive] [--json out.json]
+    python benchmarks/bench_agents.py [--quick-only] [--threads 1] [--no-compile] [--naive] [--json out.json]
 
 Prints the CPU (model, torch's capability, whether it has bf16 matrix units: `amx_bf16`) and the
 GEMM peaks (1024^3, fp32 and bf16, measured in the same run with the same thread count). Then, for
 every agent at the quick and the paper network sizes (config.yaml's algorithms, the quick scale's
 overrides deep-merged in), with KS dimensions (obs 9, act 8) and batch 256:
 - the GEMM FLOPs of one update (torch.utils.flop_counter, averaged over a cycle of the delays);
-- updates per second in fp32 and its fraction of the fp32 GEMM peak;
+- updates per second in fp32 (eager: the reference) and its fraction of the fp32 GEMM peak;
+- updates per second of the same update compiled (`runtime.compile: true`, torch.compile's
+  inductor), its speed-up over eager (`speedup_vs_eager`) and its compile time (wall seconds of
+  the first updates, beyond eager's); --no-compile skips it;
 - updates per second in bf16 (`runtime.precision: bf16`, autocast), its fraction of the bf16
   GEMM peak and its speed-up over fp32 (`bf16_speedup`);
 - with --naive, the fp32 speed-up over a per-member Python loop (separate modules and optimisers);
@@ -263,6 +266,17 @@ def time_updates(update, batch, budget: float, min_reps: int = 2) -> float:
     return best
 
 
+def time_compiled(agent, batch, budget: float, eager_sec: float) -> tuple[float, float]:
+    """(seconds per compiled update, compile time): the compile time is the wall time of the
+    first updates of a full delay cycle (each branch compiles once) less as many eager updates."""
+    cycle = 2 * math.lcm(agent.hparams["policy_delay"], agent.hparams.get("target_delay", 1))
+    t = time.perf_counter()
+    for _ in range(cycle):
+        agent.update(batch)
+    compile_s = time.perf_counter() - t - cycle * eager_sec
+    return time_updates(agent.update, batch, budget), compile_s
+
+
 def count_flops(update, batch, delay: int) -> float:
     fc = FlopCounterMode(display=False)
     with fc:
@@ -307,7 +321,10 @@ def print_paper_estimate(config, rows) -> None:
 
 # the goals of issue 14, checked on every run: (scale, agents, ratio, at least)
 ENSEMBLES = [name for name in agents.NAMES if agents.is_ensemble(name)]
-GOALS = [("quick", ENSEMBLES, "bf16_speedup", 2.0),
+TD3_FAMILY = [name for name in agents.NAMES if not agents.is_ensemble(name)]
+GOALS = [("quick", ENSEMBLES, "speedup_vs_eager", 1.6),
+         ("quick", TD3_FAMILY, "speedup_vs_eager", 1.3),
+         ("quick", ENSEMBLES, "bf16_speedup", 2.0),
          ("paper", ENSEMBLES, "bf16_speedup", 4.0),
          ("paper", ENSEMBLES, "bf16_gemm_fraction", 0.6)]
 
@@ -320,6 +337,7 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=1.5, help="seconds per timing")
     ap.add_argument("--agents", default=",".join(agents.NAMES))
     ap.add_argument("--naive", action="store_true", help="also time the per-member Python loop")
+    ap.add_argument("--no-compile", action="store_true", help="skip the compiled update")
     ap.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
                     help="cpu: process CPU time (robust on a shared machine); wall: wall time")
     ap.add_argument("--json", type=Path)
@@ -351,7 +369,7 @@ def main(argv=None) -> int:
     rows = []
     scales = ["quick"] if args.quick_only else ["quick", "paper"]
     header = (f"{'scale':6} {'agent':11} {'GFLOP/upd':>9} {'fp32 upd/s':>10} {'frac':>5} "
-              f"{'bf16 upd/s':>10} {'frac':>5} {'bf16 x':>6} "
+              f"{'compiled x':>10} {'compile s':>9} {'bf16 upd/s':>10} {'frac':>5} {'bf16 x':>6} "
               f"{'naive x':>7} {'act explore/mean/ua ms':>22}")
     print(header)
     print("-" * len(header))
@@ -360,14 +378,18 @@ def main(argv=None) -> int:
         for name in names:
             hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": args.threads}
 
-            def fresh(precision):
-                return agents.make(name, obs_space, act_space, **{**hp, "precision": precision})
+            def fresh(precision, compile=False):
+                return agents.make(name, obs_space, act_space,
+                                   **{**hp, "precision": precision, "compile": compile})
 
             agent = fresh("fp32")
             delay = math.lcm(hp["policy_delay"], hp.get("target_delay", 1))  # one full schedule cycle
             flops = count_flops(agent.update, batch, delay)
             sec = time_updates(agent.update, batch, args.budget)
             sec_bf = time_updates(fresh("bf16").update, batch, args.budget)
+            sec_c = compile_s = math.nan
+            if not args.no_compile:
+                sec_c, compile_s = time_compiled(fresh("fp32", compile=True), batch, args.budget, sec)
             naive_sec = math.nan
             if args.naive:
                 naive = (NaiveSunrise if agents.is_ensemble(name) else NaiveTD3)(hp)
@@ -377,6 +399,8 @@ def main(argv=None) -> int:
                          if agent.ensemble else math.nan)
             row = {"scale": scale, "agent": name, "gflop_per_update": flops / 1e9,
                    "updates_per_s": 1 / sec, "gemm_fraction": flops / sec / 1e9 / gemm,
+                   "compiled_updates_per_s": 1 / sec_c, "speedup_vs_eager": sec / sec_c,
+                   "compile_s": compile_s,
                    "bf16_updates_per_s": 1 / sec_bf,
                    "bf16_gemm_fraction": flops / sec_bf / 1e9 / gemm_bf16,
                    "bf16_speedup": sec / sec_bf,
@@ -385,7 +409,8 @@ def main(argv=None) -> int:
             rows.append(row)
             acts = "/".join(f"{row[f'act_{m}_ms']:.2f}" for m in ("explore", "mean", "ua"))
             print(f"{scale:6} {name:11} {row['gflop_per_update']:9.2f} {row['updates_per_s']:10.2f} "
-                  f"{row['gemm_fraction']:5.2f} {row['bf16_updates_per_s']:10.2f} "
+                  f"{row['gemm_fraction']:5.2f} {row['speedup_vs_eager']:9.2f}x {compile_s:9.1f} "
+                  f"{row['bf16_updates_per_s']:10.2f} "
                   f"{row['bf16_gemm_fraction']:5.2f} {row['bf16_speedup']:5.2f}x "
                   f"{row['speedup_vs_naive']:6.2f}x {acts:>22}", flush=True)
     paper = [r for r in rows if r["scale"] == "paper"]
@@ -399,7 +424,8 @@ def main(argv=None) -> int:
     for scale, who, key, least in GOALS:
         for row in rows:
             if row["scale"] == scale and row["agent"] in who:
-                verdict = "met" if row[key] >= least else "not met"
+                verdict = ("not measured" if math.isnan(row[key])
+                           else "met" if row[key] >= least else "not met")
                 print(f"  {scale:6} {row['agent']:9} {key} {row[key]:.2f} (at least {least}): {verdict}")
     if args.json:
         args.json.write_text(json.dumps({

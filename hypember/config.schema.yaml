@@ -33,7 +33,8 @@ $defs:
   precision: {enum: [fp32, bf16]}
   runtime_choices:  # the runtime keys an agent takes from config.yaml's runtime as they are
     type: object
-    properties: {device: {$ref: "#/$defs/device"}, precision: {$ref: "#/$defs/precision"}}
+    properties: {device: {$ref: "#/$defs/device"}, precision: {$ref: "#/$defs/precision"},
+                 compile: {type: boolean}}
   net:
     # one branch per type (if/then, not oneOf: an error then names the key inside the chosen type)
     type: object
@@ -138,11 +139,12 @@ properties:
   runtime:
     type: object
     additionalProperties: false
-    required: [device, precision, threads]
+    required: [device, precision, threads, compile]
     properties:
       device: {$ref: "#/$defs/device"}
       precision: {$ref: "#/$defs/precision"}
       threads: {$ref: "#/$defs/posint"}
+      compile: {type: boolean}
   envs:   # one entry per environment (every per-environment map below has the same keys)
     type: object
     minProperties: 1

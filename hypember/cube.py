@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Labels of a per-run file that become cube dimensions, and the canonical dimension order.
 IDENTITY = ("env", "algo", "seed", "scenario")
 PROVENANCE = ("source", "hypember_version", "git_commit", "torch_version", "numpy_version", "config",
-              "config_hash", "scale", "device", "precision", "cpu_model", "cpu_capability",
+              "config_hash", "scale", "device", "precision", "compile", "cpu_model", "cpu_capability",
               "cpu_matrix_units", "torch_threads", "wall_time_s")
 ORDER = ("env", "algo", "seed", "scenario", "level", "selection", "episode", "step", "x")
 
@@ -143,8 +143,9 @@ def provenance(config=None, *, scale=None, device=None, wall_time_s=None) -> dic
         scale = scale if scale is not None else config.get("scale")
         runtime = config.get("runtime", config.get("agent", {}))  # a train job's runtime is in its agent
         device = device if device is not None else runtime.get("device")
-        if runtime.get("precision") is not None:
-            attrs["precision"] = str(runtime["precision"])
+        for key in ("precision", "compile"):
+            if runtime.get(key) is not None:
+                attrs[key] = str(runtime[key])
     if device == "auto":  # record what "auto" meant on this machine
         device = f"auto ({'cuda' if torch.cuda.is_available() else 'cpu'})"
     for key, value in (("scale", scale), ("device", device), ("wall_time_s", wall_time_s)):

@@ -46,6 +46,9 @@ def errors(instance, definition: str | None = None, where: str = "") -> list[str
             leaf = max(leaf.context, key=lambda e: len(e.absolute_path))
         key = ".".join([where] * bool(where) + [str(p) for p in leaf.absolute_path]) or "<top level>"
         absent = leaf.validator == "not" and leaf.validator_value == {}
-        messages.append(f"'{key}': " + ("not a key of this kind (family or network type)"
-                                        if absent else leaf.message))
+        message = "not a key of this kind (family or network type)" if absent else leaf.message
+        if leaf.validator == "type" and isinstance(leaf.instance, str) and len(leaf.absolute_path) > 1:
+            message += (" (Snakemake reads a nested --config value as a string: set it in "
+                        "config.yaml or in a file given with --configfile)")
+        messages.append(f"'{key}': {message}")
     return messages

@@ -347,6 +347,22 @@ def test_checkpoint_resumes_bit_identically(name, precision):
         assert torch.equal(p, q)
 
 
+def test_compiled_agent_matches_eager_and_shares_its_checkpoints():
+    """runtime compile: the same updates as eager (to rounding) through both delay branches,
+    the poly actor's sampled gates included, and checkpoints that load either way."""
+    eager, compiled = make("polyl0_td3"), make("polyl0_td3", compile=True)
+    for i in range(4):
+        x, y = eager.update(batch(seed=i)), compiled.update(batch(seed=i))
+        assert x.keys() == y.keys()
+        for k in x:
+            assert float(y[k]) == pytest.approx(float(x[k]), rel=1e-4, abs=1e-6), k
+    obs = np.ones((4, 3), np.float32)
+    np.testing.assert_allclose(compiled.act(obs, "mean"), eager.act(obs, "mean"), atol=1e-5)
+    reloaded = make("polyl0_td3", seed=5)
+    reloaded.load_state_dict(compiled.state_dict())
+    np.testing.assert_array_equal(reloaded.act(obs, "mean"), compiled.act(obs, "mean"))
+
+
 # ------------------------------------------------------------------ bad input
 def test_unknown_agent_name():
     with pytest.raises(ValueError, match="unknown agent name 'sac'"):
@@ -363,6 +379,7 @@ def test_unknown_agent_name():
     ("family", "sunrise", "'family' must be 'td3'"),
     ("precision", "fp16", "'precision': 'fp16' is not one of"),
     ("device", "tpu", "'device': 'tpu' is not one of"),
+    ("compile", "yes", "'compile': 'yes' is not of type 'boolean'"),
     ("seed", -1, "'seed': -1 is not an int"),
     ("threads", 0, "'threads': 0 is not None or an int >= 1"),
     ("explore_noise", -0.1, "'explore_noise'"),

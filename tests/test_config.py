@@ -61,6 +61,14 @@ def test_bad_config_names_the_key(raw, change, key):
     assert f"'{key}'" in error_of(raw, change)
 
 
+def test_a_nested_command_line_value_read_as_a_string_says_where_to_set_it(raw):
+    # snakemake --config runtime='{compile: true}' gives {"compile": "true"}
+    message = error_of(raw, lambda c: c["runtime"].update(compile="true", threads="2"))
+    for key in ("runtime.compile", "runtime.threads"):
+        assert f"'{key}': '" in message
+    assert message.count("--configfile") == 2
+
+
 @pytest.mark.parametrize("change, key", [
     (lambda c: c["scales"]["paper"].update(trainin={}), "scales.paper.trainin"),
     (lambda c: c["scales"]["paper"].update(algorithms={"td3": {"actor_lr": -1.0}}), "algorithms.td3.actor_lr"),

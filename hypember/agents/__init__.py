@@ -4,8 +4,9 @@
 
 hparams: config.yaml's `agent_defaults` merged with `algorithms[name]` (every key required, no
 hidden defaults), plus the runtime keys device ("auto" | "cpu" | "cuda", default "auto"),
-precision ("fp32" | "bf16", default "fp32"), seed (int, default 0) and threads (int or None,
-default None: leave torch's thread count alone). A missing, unknown or ill-typed key is a
+precision ("fp32" | "bf16", default "fp32"), compile (bool, default False: torch.compile the
+networks), seed (int, default 0) and threads (int or None, default None: leave torch's thread
+count alone). A missing, unknown or ill-typed key is a
 ValueError naming it.
 
 An agent has act(obs, mode="explore"|"mean"|"ua", lam=None) -> float32 actions in the action Box
@@ -51,7 +52,7 @@ def save(agent: AgentBase, path) -> Path:
 
 def load(path, observation_space, action_space, **runtime) -> AgentBase:
     """Rebuild a saved agent for these spaces on this machine's `runtime` (device, precision,
-    threads): the agent's name and hyperparameters come from the file itself."""
+    compile, threads): the agent's name and hyperparameters come from the file itself."""
     if not Path(path).exists():
         raise FileNotFoundError(f"{path}: trained agent missing; run the train job that writes it")
     try:

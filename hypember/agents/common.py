@@ -37,13 +37,14 @@ def _is_int(v) -> bool:
 RUNTIME = {
     "device": "auto",
     "precision": "fp32",
+    "compile": False,
     "seed": 0,
     "threads": None,
 }
 
 
 def _runtime_errors(hp: dict) -> list[str]:
-    out = schema.errors({k: hp[k] for k in ("device", "precision")}, "runtime_choices")
+    out = schema.errors({k: hp[k] for k in ("device", "precision", "compile")}, "runtime_choices")
     if not (_is_int(hp["seed"]) and 0 <= hp["seed"] < 2**63):
         out.append(f"'seed': {hp['seed']!r} is not an int in [0, 2**63)")
     if not (hp["threads"] is None or (_is_int(hp["threads"]) and hp["threads"] >= 1)):
@@ -166,6 +167,14 @@ class AgentBase:
         self.updates = 0
 
     # ---- helpers ---------------------------------------------------------------------------
+    def compile_networks(self, *nets: torch.nn.Module) -> None:
+        """runtime `compile`: torch.compile each network in place (inductor; its state_dict keys,
+        and so checkpoints, stay those of the eager network). Compiled code may round differently
+        from eager, so a compiled run is bit-identical only to compiled runs."""
+        if self.hparams["compile"]:
+            for net in nets:
+                net.compile()
+
     def autocast(self):
         if self.bf16:
             return torch.autocast(self.device.type, dtype=torch.bfloat16)

@@ -83,6 +83,7 @@ class SunriseAgent(AgentBase):
         self.alpha_opt = make_adam([self.log_alpha], hp["alpha_lr"], self.device,
                                    betas=ALPHA_BETAS)
         self.target_entropy = -float(self.act_dim)
+        self.compile_networks(self.actor, self.critic, self.critic_target)
 
     def _parts(self):
         return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target,

@@ -51,6 +51,7 @@ class TD3Agent(AgentBase):
         self.actor_opt = make_adam(self.actor.parameters(), hp["actor_lr"], self.device,
                                    weight_decay=decay)
         self.critic_opt = make_adam(self.critic.parameters(), hp["critic_lr"], self.device)
+        self.compile_networks(self.actor, self.critic, self.actor_target, self.critic_target)
 
     def _parts(self):
         return {"actor": self.actor, "critic": self.critic, "actor_target": self.actor_target,
