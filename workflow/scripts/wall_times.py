@@ -1,9 +1,11 @@
 """Per-rule wall time of a scale's run, from the rules' `benchmark:` files.
 
-    python workflow/scripts/wall_times.py [--scale quick]
+    python workflow/scripts/wall_times.py [--scale quick] [--clock wall|cpu]
 
 Prints a markdown table: jobs, total, mean and longest job per rule (seconds of each job's own
 wall clock; with --cores 2 two jobs run at once, so the run's wall time is about half the sum).
+--clock cpu sums the jobs' CPU seconds instead (snakemake's `cpu_time`), which neither a paused
+run (SIGSTOP, a resumed session) nor other load on the machine inflates.
 """
 from __future__ import annotations
 
@@ -20,7 +22,9 @@ from hypember import config as hc
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", default="quick")
-    scale = parser.parse_args().scale
+    parser.add_argument("--clock", choices=["wall", "cpu"], default="wall")
+    args = parser.parse_args()
+    scale, column = args.scale, {"wall": "s", "cpu": "cpu_time"}[args.clock]
     os.chdir(hc.project_root())
     root = Path("results") / scale / "benchmarks"
     seconds: dict[str, list[float]] = defaultdict(list)
@@ -29,10 +33,11 @@ def main() -> None:
         rule = rel.parts[0] if len(rel.parts) > 1 else rel.stem
         if rule in ("train", "sweep"):
             rule = f"{rule} {rel.parts[1]} {rel.parts[2]}"  # per environment and algorithm
-        seconds[rule].append(float(pd.read_csv(tsv, sep="\t")["s"].iloc[-1]))
+        seconds[rule].append(float(pd.read_csv(tsv, sep="\t")[column].iloc[-1]))
     if not seconds:
         raise SystemExit(f"no benchmark files under {root}: run the {scale} scale first")
-    print("| rule | jobs | total s | mean s | longest s |\n|---|---|---|---|---|")
+    unit = {"wall": "s", "cpu": "CPU s"}[args.clock]
+    print(f"| rule | jobs | total {unit} | mean {unit} | longest {unit} |\n|---|---|---|---|---|")
     total = 0.0
     for rule, s in seconds.items():
         total += sum(s)
