@@ -205,8 +205,8 @@ scales:
   long:
     # An evening on 2 cores (issue 13): the quick scale with 3x its training episodes and the
     # paper's ensembles of 5, the budget at which benchmarks/study_budget.py's gyre runs reach
-    # 2x classical control (benchmarks/results/study_budget_gyre*.md). Estimated 4 h from quick's
-    # per-rule times (docs/speed.md).
+    # 2x classical control (benchmarks/results/study_budget_gyre*.md). About 3.5 h (its jobs' CPU
+    # time; REPRODUCTION.md, The long scale).
     base: quick
     training:
       episodes: {ks: 600, gyre: 360}
