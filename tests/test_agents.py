@@ -347,6 +347,7 @@ def test_checkpoint_resumes_bit_identically(name, precision):
         assert torch.equal(p, q)
 
 
+@pytest.mark.skipif(not agents.common.cpp_compiler(), reason="torch.compile on the CPU needs a C++ compiler")
 def test_compiled_agent_matches_eager_and_shares_its_checkpoints():
     """runtime compile: the same updates as eager (to rounding) through both delay branches,
     the poly actor's sampled gates included, and checkpoints that load either way."""

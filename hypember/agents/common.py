@@ -120,6 +120,13 @@ def atomic_save(path, state) -> Path:
     return path
 
 
+def cpp_compiler() -> str | None:
+    """The C++ compiler inductor would use on the CPU, if there is one."""
+    import shutil
+
+    return os.environ.get("CXX") or shutil.which("g++") or shutil.which("clang++")
+
+
 def resolve_device(device: str) -> torch.device:
     if device == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -172,6 +179,9 @@ class AgentBase:
         and so checkpoints, stay those of the eager network). Compiled code may round differently
         from eager, so a compiled run is bit-identical only to compiled runs."""
         if self.hparams["compile"]:
+            if self.device.type == "cpu" and not cpp_compiler():
+                raise ValueError(f"agent {self.name!r}: runtime 'compile' on the CPU needs a C++ "
+                                 "compiler for torch.compile's inductor (g++, clang++ or $CXX)")
             for net in nets:
                 net.compile()
 
