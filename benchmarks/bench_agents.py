@@ -266,10 +266,10 @@ def time_updates(update, batch, budget: float, min_reps: int = 2) -> float:
     return best
 
 
-def time_compiled(agent, batch, budget: float, eager_sec: float) -> tuple[float, float]:
+def time_compiled(agent, batch, budget: float, eager_sec: float, delay: int) -> tuple[float, float]:
     """(seconds per compiled update, compile time): the compile time is the wall time of the
-    first updates of a full delay cycle (each branch compiles once) less as many eager updates."""
-    cycle = 2 * math.lcm(agent.hparams["policy_delay"], agent.hparams.get("target_delay", 1))
+    first two delay cycles (each branch compiles once) less as many eager updates."""
+    cycle = 2 * delay
     t = time.perf_counter()
     for _ in range(cycle):
         agent.update(batch)
@@ -389,7 +389,8 @@ def main(argv=None) -> int:
             sec_bf = time_updates(fresh("bf16").update, batch, args.budget)
             sec_c = compile_s = math.nan
             if not args.no_compile:
-                sec_c, compile_s = time_compiled(fresh("fp32", compile=True), batch, args.budget, sec)
+                sec_c, compile_s = time_compiled(fresh("fp32", compile=True), batch, args.budget, sec,
+                                                 delay)
             naive_sec = math.nan
             if args.naive:
                 naive = (NaiveSunrise if agents.is_ensemble(name) else NaiveTD3)(hp)

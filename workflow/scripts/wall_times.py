@@ -24,7 +24,8 @@ def main() -> None:
     parser.add_argument("--scale", default="quick")
     parser.add_argument("--clock", choices=["wall", "cpu"], default="wall")
     args = parser.parse_args()
-    scale, column = args.scale, {"wall": "s", "cpu": "cpu_time"}[args.clock]
+    scale = args.scale
+    column, unit = {"wall": ("s", "s"), "cpu": ("cpu_time", "CPU s")}[args.clock]
     os.chdir(hc.project_root())
     root = Path("results") / scale / "benchmarks"
     seconds: dict[str, list[float]] = defaultdict(list)
@@ -36,7 +37,6 @@ def main() -> None:
         seconds[rule].append(float(pd.read_csv(tsv, sep="\t")[column].iloc[-1]))
     if not seconds:
         raise SystemExit(f"no benchmark files under {root}: run the {scale} scale first")
-    unit = {"wall": "s", "cpu": "CPU s"}[args.clock]
     print(f"| rule | jobs | total {unit} | mean {unit} | longest {unit} |\n|---|---|---|---|---|")
     total = 0.0
     for rule, s in seconds.items():
@@ -44,7 +44,7 @@ def main() -> None:
         print(f"| {rule} | {len(s)} | {sum(s):.0f} | {sum(s) / len(s):.0f} | {max(s):.0f} |")
     print(f"| all | {sum(map(len, seconds.values()))} | {total:.0f} | | |")
     cube = Path("results") / scale / "cubes" / "training.nc"
-    if cube.exists():  # the evaluation during training, inside the train jobs' time
+    if cube.exists() and args.clock == "wall":  # the evaluation during training (wall seconds)
         import xarray as xr
 
         spent = float(xr.load_dataset(cube, engine="h5netcdf")["eval_wall_time"].sum())
