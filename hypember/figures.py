@@ -1,7 +1,7 @@
 """What the figure notebooks and the reproduction report share: display names, the paper's order,
 the reference controllers' style, the training reward, curves with intervals on an axis that an
-off-scale agent does not set, the plot style and saving. Importing it needs neither torch nor an
-environment."""
+off-scale agent or a far reference does not set, the plot style and saving. Importing it needs
+neither torch nor an environment."""
 from __future__ import annotations
 
 import math
@@ -104,7 +104,8 @@ def training_reward(returns, last_fraction: float):
 @dataclass
 class Curve:
     """One line of a figure: its mean and optional interval band. A reference controller's curve
-    is dashed, has no band, and always sets the scale; without x it is a horizontal line."""
+    is dashed, has no band, and sets the scale unless it lies far beyond the agents (axis_limits);
+    without x it is a horizontal line."""
     name: str
     x: np.ndarray | None
     mean: np.ndarray
@@ -128,25 +129,44 @@ def short(value: float) -> str:
     return f"{value:.3g}"
 
 
-def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06):
-    """(low, high, off): y-limits spanning the references and the agents on scale, and the names
-    of the agents off it (stats.off_scale on the median of each agent's mean curve). The agents'
-    mean values set the span through their central range (_robust_range), widened by up to `band_room` of it to
-    their extremes (an episode-wise curve's early spikes are cut at the axis, a curve over a few
-    levels keeps all its points); their bands may widen it by as much again (a band beyond is cut:
-    a failed seed inside an interval must not set the scale either)."""
+def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06,
+                reference_room: float = 3.0, tail: float = 1.0):
+    """(low, high, off): y-limits spanning the agents on scale and the references near them, and
+    the names of the curves off it. An agent is off scale by stats.off_scale on the median of its
+    mean curve. The agents' mean values set the span through their central range (_robust_range),
+    widened by up to `band_room` of it to their extremes (an episode-wise curve's early spikes are
+    cut at the axis, a curve over a few levels keeps all its points); their bands may widen it by
+    as much again (a band beyond is cut: a failed seed inside an interval must not set the scale
+    either). A reference widens the span to itself unless it lies more than `reference_room` times
+    the agents' scale (their span, at least their median's size) beyond it: zero action twenty
+    times worse than every agent would leave their differences a few pixels high. Only the last
+    `tail` of each curve's points sets the scale (a learning curve's end, where agents are compared;
+    its early points are cut at the axis and marked)."""
+    curves = [_tail(c, tail) for c in curves]
     agents = [c for c in curves if c.reference is None]
-    refs = _finite([c.mean for c in curves if c.reference is not None])
-    centres = [np.nanmedian(c.mean) if np.isfinite(c.mean).any() else np.nan for c in agents]
-    flags = stats.off_scale(centres, anchors=refs)
-    off = [c.name for c, f in zip(agents, flags) if f]
-    kept = [c for c, f in zip(agents, flags) if not f]
-    means = _finite([c.mean for c in kept])
-    if not means.size and not refs.size:
+    refs = [c for c in curves if c.reference is not None]
+    centres = [_centre(c) for c in agents]
+    near = refs
+    for _ in range(2):  # once with every reference; again without the far ones, which anchor nothing
+        flags = stats.off_scale(centres, anchors=_finite([c.mean for c in near]))
+        kept = [c for c, f in zip(agents, flags) if not f]
+        means = _finite([c.mean for c in kept])
+        if not means.size:
+            break
+        low, high = _robust_range(means, band_room)
+        scale = reference_room * max(high - low, abs(np.median(means)), 1e-9)
+        far = [c for c in near if not low - scale <= _centre(c) <= high + scale]
+        if not far:
+            break
+        near = [c for c in near if c not in far]
+    off = [c.name for c, f in zip(agents, flags) if f] + [c.name for c in refs if c not in near]
+    ref_values = _finite([c.mean for c in near])
+    if not means.size and not ref_values.size:
         return -1.0, 1.0, off
-    low, high = _robust_range(means, band_room) if means.size else (refs.min(), refs.max())
-    if refs.size:
-        low, high = min(low, refs.min()), max(high, refs.max())
+    if not means.size:
+        low, high = ref_values.min(), ref_values.max()
+    if ref_values.size:
+        low, high = min(low, ref_values.min()), max(high, ref_values.max())
     span = high - low if high > low else max(abs(high), 1.0)
     bands = _finite([b for c in kept for b in (c.low, c.high) if b is not None])
     if bands.size:
@@ -154,6 +174,19 @@ def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06)
         high = min(max(high, bands.max()), high + band_room * span)
     room = pad * (high - low if high > low else span)
     return low - room, high + room, off
+
+
+def _tail(curve: Curve, tail: float) -> Curve:
+    """The curve's last `tail` of points (at least one)."""
+    if curve.x is None or tail >= 1.0:
+        return curve
+    keep = slice(len(curve.mean) - max(1, math.ceil(tail * len(curve.mean))), None)
+    cut = (lambda a: None if a is None else np.asarray(a)[keep])
+    return Curve(curve.name, curve.x[keep], curve.mean[keep], cut(curve.low), cut(curve.high), curve.reference)
+
+
+def _centre(curve: Curve) -> float:
+    return float(np.nanmedian(curve.mean)) if np.isfinite(curve.mean).any() else np.nan
 
 
 def _finite(arrays) -> np.ndarray:
@@ -174,20 +207,22 @@ def _robust_range(values, room: float, fence: float = 3.0) -> tuple[float, float
 
 
 def draw(ax, curves: list[Curve], colours: dict | None = None, marker: str | None = "o",
-         legend_columns: int = 3) -> list[str]:
+         legend_columns: int = 3, tail: float = 1.0) -> list[str]:
     """Draw `curves` on `ax` with axis_limits' scale: agents as lines with their band, references
     dashed. Where an agent's mean leaves the axis, triangles at the edge say so; an agent off scale
-    has no band and its median in the legend ("off scale, median -110k"). The legend goes below
-    the axes, where it covers no curve. Returns the names of the agents off scale."""
-    low, high, off = axis_limits(curves)
+    has no band and its median in the legend ("off scale, median -110k"), a reference off scale its
+    value ("zero action (off scale, -2.3k)"). `tail`: as axis_limits'. The legend goes below the
+    axes, where it covers no curve. Returns the names of the curves off scale."""
+    low, high, off = axis_limits(curves, tail=tail)
     colours = colours or {}
     for c in curves:
         if c.reference is not None:
             style = {**REFERENCE_STYLES.get(c.reference, {"color": "0.3", "ls": "--"}), "lw": 1.2}
+            name = f"{c.name} (off scale, {short(_centre(c))})" if c.name in off else c.name
             if c.x is None:
-                ax.axhline(float(np.ravel(c.mean)[0]), label=c.name, **style)
+                ax.axhline(float(np.ravel(c.mean)[0]), label=name, **style)
             else:
-                ax.plot(c.x, c.mean, label=c.name, **style)
+                ax.plot(c.x, c.mean, label=name, **style)
             continue
         name = f"{c.name} (off scale, median {short(np.nanmedian(c.mean))})" if c.name in off else c.name
         line, = ax.plot(c.x, c.mean, marker=marker, ms=3, label=name, color=colours.get(c.name))

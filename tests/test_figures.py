@@ -79,3 +79,23 @@ def test_one_catastrophic_evaluation_point_does_not_set_the_scale():
     curves.append(figures.Curve("zero", None, np.array([-466.0]), reference="zero"))
     low, high, off = figures.axis_limits(curves)
     assert off == [] and -13000 < low < -466  # cut and marked; the reference stays on the axis
+
+
+def test_a_reference_far_beyond_every_agent_is_off_scale_and_labelled_with_its_value():
+    x = np.arange(8.0)
+    curves = [figures.Curve(n, x, np.array([-1300.0, -400, -150, -120, -110, -100, -95, -90]) - 10 * i)
+              for i, n in enumerate("abcde")]  # learning curves: their early points are cut
+    curves += [figures.Curve("zero action", None, np.array([-2300.0]), reference="zero"),
+               figures.Curve("classical", None, np.array([-92.0]), reference="classical")]
+    assert figures.axis_limits(curves)[2] == []  # over the whole curves, the early points set the span
+    low, high, off = figures.axis_limits(curves, tail=0.5)
+    assert off == ["zero action"]
+    assert -1300 < low and (high - low) < 5 * (150 - 90)  # the final differences are readable
+    assert low < -92 < high  # the classical reference near the agents still sets the scale
+    fig, ax = plt.subplots()
+    assert figures.draw(ax, curves, tail=0.5) == ["zero action"]
+    assert "zero action (off scale, -2.3k)" in ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    # an agent as bad as the far reference is off scale too: the far reference anchors nothing
+    failed = curves[:5] + [figures.Curve("f", x, np.full(8, -2200.0))] + curves[5:]
+    assert figures.axis_limits(failed, tail=0.5)[2] == ["f", "zero action"]
