@@ -100,15 +100,21 @@ def cpu_matrix_units() -> str:
 
 @functools.cache
 def git_commit() -> str:
-    """Commit of the project checkout, with "-dirty" for uncommitted changes; "unknown" without git."""
+    """Commit of the project checkout, with "-dirty" for uncommitted changes to tracked files
+    outside results/ (a run rewrites the committed cubes and figures there); "unknown" without git."""
     if not (ROOT / ".git").exists():
         return "unknown"
+    git = ["git", "-C", str(ROOT)]
     try:
-        out = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty", "--abbrev=40"],
-                             capture_output=True, text=True, timeout=10)
+        head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+        changed = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                  ":(exclude)results"], capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
+    if head.returncode or not head.stdout.strip():
+        return "unknown"
+    dirty = "-dirty" if changed.returncode or changed.stdout.strip() else ""
+    return head.stdout.strip() + dirty
 
 
 def version() -> str:

@@ -138,3 +138,31 @@ def test_training_reward_is_each_seeds_mean_over_its_last_episodes():
     assert last == 2 and per_seed.values.tolist() == [18.5, 38.5]
     per_seed, last = training_reward(returns.isel(episode=slice(0, 4)), 0.1)  # at least one
     assert last == 1 and per_seed.values.tolist() == [3.0, 23.0]
+
+
+def test_a_runs_own_results_do_not_make_its_commit_dirty_but_code_changes_do(tmp_path, monkeypatch):
+    import subprocess
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "cube.nc").write_text("old")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    monkeypatch.setattr(cube, "ROOT", tmp_path)
+
+    def commit():
+        cube.git_commit.cache_clear()
+        return cube.git_commit()
+
+    clean = commit()
+    assert len(clean) == 40 and not clean.endswith("-dirty")
+    (tmp_path / "results" / "cube.nc").write_text("rewritten by the run")
+    (tmp_path / "untracked.txt").write_text("")
+    assert commit() == clean
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert commit() == clean + "-dirty"
+    cube.git_commit.cache_clear()
