@@ -1,7 +1,8 @@
 """The Snakemake pipeline: DAG sizes, the whole smoke pipeline end to end, rerun behaviour.
 
-The smoke run writes results/smoke/ in the project (the notebooks' nbval defaults read it), so
-these tests run before the notebooks are validated (pytest's testpaths order: tests, notebooks).
+The smoke run writes results/smoke/ in the project (cases.ipynb's nbval defaults read its models;
+the figure notebooks' read the committed results/quick), so these tests run before the notebooks
+are validated (pytest's testpaths order: tests, notebooks).
 """
 import copy
 import json
