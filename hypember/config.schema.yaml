@@ -31,10 +31,11 @@ $defs:
   algo_name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
   device: {enum: [auto, cpu, cuda]}
   precision: {enum: [fp32, bf16]}
+  compile: {type: boolean}
   runtime_choices:  # the runtime keys an agent takes from config.yaml's runtime as they are
     type: object
     properties: {device: {$ref: "#/$defs/device"}, precision: {$ref: "#/$defs/precision"},
-                 compile: {type: boolean}}
+                 compile: {$ref: "#/$defs/compile"}}
   net:
     # one branch per type (if/then, not oneOf: an error then names the key inside the chosen type)
     type: object
@@ -144,7 +145,7 @@ properties:
       device: {$ref: "#/$defs/device"}
       precision: {$ref: "#/$defs/precision"}
       threads: {$ref: "#/$defs/posint"}
-      compile: {type: boolean}
+      compile: {$ref: "#/$defs/compile"}
   envs:   # one entry per environment (every per-environment map below has the same keys)
     type: object
     minProperties: 1
