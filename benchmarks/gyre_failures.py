@@ -49,7 +49,8 @@ def rollout(venv, options, policy):
         act = venv.action_cost * np.sum(a**2, axis=1)
         vx, vy = velocity(*venv._pos.T, venv._steps * venv.dt, *venv.mu.T, venv.A)  # the true flow
         towards = obs[:, :2] / np.maximum(np.sqrt(d2), 1e-12)[:, None]
-        flow_in, control_in = vx * towards[:, 0] + vy * towards[:, 1], venv.max_speed * np.sum(a * towards, axis=1)
+        flow_in = vx * towards[:, 0] + vy * towards[:, 1]
+        control_in = venv.max_speed * np.sum(a * towards, axis=1)
         steps.append((live.copy(), d2, act, np.sqrt(np.sum(a**2, axis=1)), obs.copy(), np.hypot(vx, vy),
                       flow_in, control_in))
         obs, reward, terminated, truncated, _ = venv.step(a)

@@ -147,7 +147,7 @@ def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06,
     refs = [c for c in curves if c.reference is not None]
     centres = [_centre(c) for c in agents]
     near = refs
-    for _ in range(2):  # once with every reference; again without the far ones, which anchor nothing
+    while True:  # until every reference left is near the agents: a far one anchors nothing
         flags = stats.off_scale(centres, anchors=_finite([c.mean for c in near]))
         kept = [c for c, f in zip(agents, flags) if not f]
         means = _finite([c.mean for c in kept])
@@ -182,7 +182,8 @@ def _tail(curve: Curve, tail: float) -> Curve:
         return curve
     keep = slice(len(curve.mean) - max(1, math.ceil(tail * len(curve.mean))), None)
     cut = (lambda a: None if a is None else np.asarray(a)[keep])
-    return Curve(curve.name, curve.x[keep], curve.mean[keep], cut(curve.low), cut(curve.high), curve.reference)
+    return Curve(curve.name, curve.x[keep], curve.mean[keep], cut(curve.low), cut(curve.high),
+                 curve.reference)
 
 
 def _centre(curve: Curve) -> float:
