@@ -170,6 +170,8 @@ cases:
 # How the tables summarise results (a change here reruns only the figure jobs that use it).
 report:
   training_reward_last: 0.1   # training reward (Tables 1, 3): mean of a seed's last 10 % of episodes
+  # the project's goal for an agent that controls (REPRODUCTION.md; reproduction.py judges it)
+  goal: {within_classical: 2.0, min_success: 0.9}
 
 # A scale deep-merges into everything above; only existing keys may be overridden.
 scales:

@@ -214,9 +214,16 @@ properties:
   report:
     type: object
     additionalProperties: false
-    required: [training_reward_last]
+    required: [training_reward_last, goal]
     properties:
       training_reward_last: {type: number, exclusiveMinimum: 0, maximum: 1}
+      goal:
+        type: object
+        additionalProperties: false
+        required: [within_classical, min_success]
+        properties:
+          within_classical: {type: number, minimum: 1}
+          min_success: {type: number, minimum: 0, maximum: 1}
   scales:
     type: object
     minProperties: 1

@@ -5,7 +5,8 @@
 Prints markdown: every agent at 0 % noise beside the reference controllers (zero action and
 classical control, evaluated by the same sweeps on the same episodes and noise), each seed against
 zero action, the evaluation curves against training CPU-seconds, the robustness at every level,
-and one line per claim of the paper. Intervals are 95 % percentile intervals of a stratified
+one line per claim of the paper, and the project's goal (issue 13; thresholds in config.yaml's
+`report.goal`) judged line by line. Intervals are 95 % percentile intervals of a stratified
 bootstrap over seeds and evaluation episodes (hypember.stats); differences between two
 selections or agents are taken episode by episode (the same episodes and noise draws) before the
 bootstrap. A verdict is "clear" only where the interval excludes zero. Numbers are rounded once,
@@ -132,6 +133,41 @@ class Report:
                   f"({float(ret.isel(eval_point=-1).std()):.1f}) | {need} |")
         print()
 
+    def goals(self):
+        """The goal of the competence issue, per environment: the best agent within
+        `within_classical` x classical control (with `min_success` of the episodes reached, where
+        the environment has a target), HypeRL and HypEMBER above TD3, every seed above zero action."""
+        goal = self.config["report"]["goal"]
+        if not {"zero", "classical"} <= set(self.refs):
+            return  # the goal is stated against both references
+        yes = lambda ok: "**yes**" if ok else "no"  # noqa: E731
+        print(f"### Goals: best agent within {goal['within_classical']:g} x classical control "
+              f"(success at least {100 * goal['min_success']:.0f} % where there is a target), HypeRL "
+              "and HypEMBER beat TD3, every seed of every agent beats zero action (0 % noise)\n")
+        print("| env | best agent | x classical | success | best within goal | HypeRL > TD3 | "
+              "HypEMBER > TD3 | seeds beating zero |\n|---|---|---|---|---|---|---|---|")
+        first = self.rob["scenario"].values[0]
+        for env in self.rob["env"].values:
+            at0 = self.at_zero(env)
+            mean = {a: float(np.nanmean(at0[a])) for a in at0}
+            best = max(self.agents, key=mean.get)
+            ratio = mean[best] / mean["classical"]
+            success = np.nan
+            if "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any()):
+                success = float(np.nanmean(self.returns(env, first, best, [0.0], var="success")))
+            ok = ratio <= goal["within_classical"] and not success < goal["min_success"]
+            def beats(a):  # the means, and the paired difference's interval (same episodes)
+                if not {a, "td3"} <= set(self.agents):
+                    return "n/a"
+                d = at0[a] - at0["td3"]
+                return f"{yes(mean[a] > mean['td3'])}: {fmt(d)}, {verdict(d)}"
+            seeds = np.concatenate([np.nanmean(at0[a], axis=1) for a in self.agents])
+            print(f"| {env} | {label(best)} | {ratio:.2f}x | "
+                  + ("-" if np.isnan(success) else f"{100 * success:.0f} %") + f" | {yes(ok)} | "
+                  f"{beats('hyperl')} | {beats('hypember')} | {int((seeds > mean['zero']).sum())} / "
+                  f"{seeds.size} (worst {seeds.min():.1f}) |")
+        print()
+
     def robustness(self):
         headline = selections.ua(self.config["robustness"]["headline_lambda"])
         print(f"### Robustness: mean return over seeds x episodes per level (HypEMBER with {headline}, "
@@ -199,6 +235,7 @@ def main() -> None:
     for env in rob["env"].values:
         report.competence(env)
         report.budget(env)
+    report.goals()
     report.robustness()
     report.claims()
 
