@@ -355,6 +355,8 @@ def main(argv=None) -> int:
     gb = {1: gemm_gflops(1, torch.bfloat16), 2: gemm_gflops(2, torch.bfloat16)}
     gemm = {1: g1, 2: g2}.get(args.threads, g2)
     gemm_bf16 = gb.get(args.threads, gb[2])
+    command = " ".join(["python benchmarks/bench_agents.py", *(argv if argv is not None else sys.argv[1:])])
+    print(f"`{command}`")
     print(f"CPU: {cube.cpu_model()}; torch capability {torch.backends.cpu.get_cpu_capability()}; "
           f"bf16 matrix units: {units}")
     print(f"torch {torch.__version__}; GEMM 1024^3 float32 {g1:.0f} GFLOP/s (1 thread), {g2:.0f} "
@@ -433,7 +435,7 @@ def main(argv=None) -> int:
             "cpu_model": cube.cpu_model(), "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
             "cpu_matrix_units": units, "torch_version": torch.__version__,
             "gemm_gflops": {"1": g1, "2": g2, "bf16_1": gb[1], "bf16_2": gb[2], "1_end": g1_end},
-            "threads": args.threads, "batch": args.batch, "rows": rows}, indent=1))
+            "command": command, "threads": args.threads, "batch": args.batch, "rows": rows}, indent=1))
     return 0
 
 

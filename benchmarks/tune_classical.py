@@ -10,6 +10,7 @@ references.classical.ks.gain is set to the best one.
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -47,8 +48,9 @@ def main():
     parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args()
     means, stds = mean_returns(GAINS, args.episodes, args.seed)
+    command = " ".join(["python benchmarks/tune_classical.py", *sys.argv[1:]])
     print(f"KS proportional feedback a = clip(-k * sensors, -1, 1): {args.episodes} training-like "
-          f"episodes (mu on the training grid, 999 steps), seed {args.seed}\n")
+          f"episodes (mu on the training grid, 999 steps), seed {args.seed} (`{command}`)\n")
     print("| gain k | mean return | std over episodes |\n|---|---|---|")
     for g, m, s in zip(GAINS, means, stds):
         print(f"| {g:g} | {m:.1f} | {s:.1f} |")

@@ -85,7 +85,7 @@ $defs:
       critic_lr: {$ref: "#/$defs/lr"}
       gamma: {type: number, minimum: 0, maximum: 1}
       tau: {type: number, exclusiveMinimum: 0, maximum: 1}
-      policy_delay: {$ref: "#/$defs/posint"}   # sunrise family: the actor/entropy-coefficient delay
+      policy_delay: {$ref: "#/$defs/posint"}   # the actor's delay (sunrise family: and the entropy coefficients')
       target_delay: {$ref: "#/$defs/posint"}   # sunrise family: the target critics' soft-update delay
       explore_noise: {$ref: "#/$defs/nonneg"}
       target_noise: {$ref: "#/$defs/nonneg"}
