@@ -192,7 +192,7 @@ scales:
     algorithms:
       # Exploration, measured by benchmarks/study_budget.py (README, "What quick overrides"): the TD3
       # family explores with N(0, 0.3) (paper 0.1) and the ensembles' entropy coefficients learn at
-      # 1e-3 (paper 1e-4), which took KS after 4,975 updates from about -1,000 to -80..-170.
+      # 1e-3 (paper 1e-4), which took KS after 4,975 updates from about -1,000 to -80..-290.
       # Compute, for the hour: ensembles of 3 (paper 5; 0.6x the cost, KS returns within one
       # seed's noise) updating their actors every 2nd update (halves the actor cost).
       td3: {explore_noise: 0.3}
