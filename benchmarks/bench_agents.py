@@ -15,7 +15,8 @@ overrides deep-merged in), with KS dimensions (obs 9, act 8) and batch 256:
   GEMM peak and its speed-up over fp32 (`bf16_speedup`);
 - with --naive, the fp32 speed-up over a per-member Python loop (separate modules and optimisers);
 - the latency of act() for one observation.
-It ends with the goals of issue 14 (met or not). --json writes every row and the machine.
+The variants of one agent (fp32, bf16, compiled, naive) are timed in interleaved rounds and each
+keeps its best round, so the ratios hold on a machine whose speed drifts during the run. It ends with the goals of issue 14 (met or not). --json writes every row and the machine.
 """
 from __future__ import annotations
 
@@ -248,10 +249,11 @@ def make_batch(b: int, seed: int = 0) -> dict:
             "terminated": torch.zeros(b)}
 
 
-def time_updates(update, batch, budget: float, min_reps: int = 2) -> float:
+def time_updates(update, batch, budget: float, min_reps: int = 2, warm: bool = True) -> float:
     """Seconds per update: best of repeated timings of an even number of updates."""
-    update(batch)
-    update(batch)
+    if warm:
+        update(batch)
+        update(batch)
     t = CLOCK()
     update(batch)
     update(batch)
@@ -266,15 +268,25 @@ def time_updates(update, batch, budget: float, min_reps: int = 2) -> float:
     return best
 
 
-def time_compiled(agent, batch, budget: float, eager_sec: float, delay: int) -> tuple[float, float]:
-    """(seconds per compiled update, compile time): the compile time is the wall time of the
-    first two delay cycles (each branch compiles once) less as many eager updates."""
+def time_interleaved(updates: dict, batch, budget: float, rounds: int) -> dict:
+    """Seconds per update of each variant, the best of `rounds` rounds that time every variant in
+    turn (budget / rounds each): a slowdown of a shared machine then spoils one round of one
+    variant, not a ratio."""
+    best = dict.fromkeys(updates, math.inf)
+    for r in range(rounds):
+        for key, update in updates.items():
+            best[key] = min(best[key], time_updates(update, batch, budget / rounds, warm=r == 0))
+    return best
+
+
+def compile_seconds(agent, batch, eager_sec: float, delay: int) -> float:
+    """Wall time of the compiled agent's first two delay cycles (each branch compiles once) less as
+    many eager updates."""
     cycle = 2 * delay
     t = time.perf_counter()
     for _ in range(cycle):
         agent.update(batch)
-    compile_s = time.perf_counter() - t - cycle * eager_sec
-    return time_updates(agent.update, batch, budget), compile_s
+    return time.perf_counter() - t - cycle * eager_sec
 
 
 def count_flops(update, batch, delay: int) -> float:
@@ -334,7 +346,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick-only", action="store_true")
     ap.add_argument("--threads", type=int, default=1, help="torch threads for the agents (rules use 1)")
     ap.add_argument("--batch", type=int, default=256)
-    ap.add_argument("--budget", type=float, default=1.5, help="seconds per timing")
+    ap.add_argument("--budget", type=float, default=3.0, help="seconds per variant and agent")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="interleaved rounds of every variant's timing; the best round counts")
     ap.add_argument("--agents", default=",".join(agents.NAMES))
     ap.add_argument("--naive", action="store_true", help="also time the per-member Python loop")
     ap.add_argument("--no-compile", action="store_true", help="skip the compiled update")
@@ -387,16 +401,18 @@ def main(argv=None) -> int:
             agent = fresh("fp32")
             delay = math.lcm(hp["policy_delay"], hp.get("target_delay", 1))  # one full schedule cycle
             flops = count_flops(agent.update, batch, delay)
-            sec = time_updates(agent.update, batch, args.budget)
-            sec_bf = time_updates(fresh("bf16").update, batch, args.budget)
-            sec_c = compile_s = math.nan
+            variants = {"fp32": agent.update, "bf16": fresh("bf16").update}
+            compile_s = math.nan
             if not args.no_compile:
-                sec_c, compile_s = time_compiled(fresh("fp32", compile=True), batch, args.budget, sec,
-                                                 delay)
-            naive_sec = math.nan
+                compiled = fresh("fp32", compile=True)
+                compile_s = compile_seconds(compiled, batch, time_updates(agent.update, batch, 0.0,
+                                                                          min_reps=1), delay)
+                variants["compiled"] = compiled.update
             if args.naive:
-                naive = (NaiveSunrise if agents.is_ensemble(name) else NaiveTD3)(hp)
-                naive_sec = time_updates(naive.update, batch, args.budget)
+                variants["naive"] = (NaiveSunrise if agents.is_ensemble(name) else NaiveTD3)(hp).update
+            secs = {"compiled": math.nan, "naive": math.nan,
+                    **time_interleaved(variants, batch, args.budget, args.rounds)}
+            sec, sec_bf, sec_c, naive_sec = (secs[k] for k in ("fp32", "bf16", "compiled", "naive"))
             lat = {m: act_latency(agent, m) for m in ("explore", "mean")}
             lat["ua"] = (act_latency(agent, "ua", config["robustness"]["headline_lambda"])
                          if agent.ensemble else math.nan)
