@@ -206,9 +206,9 @@ scales:
     robustness: {episodes: 10}
   long:
     # An evening on 2 cores (issue 13): the quick scale with 3x its training episodes and the
-    # paper's ensembles of 5, the budget at which benchmarks/study_budget.py's gyre runs reach
-    # 2x classical control (benchmarks/results/study_budget_gyre*.md). About 3.5 h (its jobs' CPU
-    # time; REPRODUCTION.md, The long scale).
+    # paper's ensembles of 5. KS's best agents beat classical control at this budget; the gyre's
+    # reach 4.6x (REPRODUCTION.md, The long scale; 2x took about 8x quick's budget in
+    # benchmarks/results/study_budget_gyre_92k*.md). About 3.5 h (its jobs' CPU time).
     base: quick
     training:
       episodes: {ks: 600, gyre: 360}
