@@ -1,8 +1,12 @@
 """Which training runs' critics blew up, and what came just before (issue 13; seconds, no training).
 
     python benchmarks/critic_divergence.py [--scale long] [--env gyre] [--out FILE]
+        [--from-jobs] [--results DIR]
 
-Reads a scale's training cube (results/<scale>/cubes/training.nc) and prints, per agent and seed:
+Reads a scale's training cube (results/<scale>/cubes/training.nc; with --from-jobs the per-job
+training files results/<scale>/train/<env>/<algo>/seed<k>.nc that exist, so a run still in
+progress can be read; --results names another results folder, e.g. a worktree's) and prints, per
+agent and seed:
 - the escapes (gyre): training episodes whose mean cost per step exceeds the most that any step
   inside the domain [0, 2] x [0, 1] can cost (the distance from the farthest target to the far
   corner, squared, plus the action cost of |a|^2 = 2), so the particle certainly left the box,
@@ -90,11 +94,19 @@ def main(argv=None) -> int:
     ap.add_argument("--scale", default="long")
     ap.add_argument("--env", default="gyre")
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--from-jobs", action="store_true", help="read the per-job training files")
+    ap.add_argument("--results", type=Path, default=ROOT / "results")
     args = ap.parse_args(argv)
-    from hypember import config as hc
+    from hypember import config as hc, cube
 
     config = hc.load(ROOT / "config.yaml", scale=args.scale)
-    ds = xr.load_dataset(ROOT / f"results/{args.scale}/cubes/training.nc", engine="h5netcdf")
+    if args.from_jobs:
+        files = sorted((args.results / args.scale / "train" / args.env).glob("*/seed*.nc"))
+        if not files:
+            ap.error(f"no training files under {args.results / args.scale / 'train' / args.env}")
+        ds = cube.merge(files)  # as the pipeline's merge_training does
+    else:
+        ds = xr.load_dataset(args.results / args.scale / "cubes" / "training.nc", engine="h5netcdf")
     command = " ".join(["python benchmarks/critic_divergence.py", *(argv if argv is not None else sys.argv[1:])])
     text = "\n".join([
         f"Training runs' critics on {args.env} at scale `{args.scale}` (`{command}`; cubes of git "
