@@ -61,9 +61,13 @@ class Report:
         block = block.sel(level=list(levels)).mean("level").transpose("seed", "episode").values
         return block[:1] if is_reference(algo) else block
 
-    def at_zero(self, env):
+    def at_zero(self, env, var="return"):
         first = self.rob["scenario"].values[0]
-        return {a: self.returns(env, first, a, [0.0]) for a in self.rob["algo"].values}
+        return {a: self.returns(env, first, a, [0.0], var=var) for a in self.rob["algo"].values}
+
+    def has_success(self, env) -> bool:
+        """Whether `env` has a target (a success rate), not only a cost."""
+        return "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any())
 
     def competence(self, env):
         """Every agent at 0 % noise beside the references; each seed against zero action."""
@@ -71,7 +75,8 @@ class Report:
         zero, classical = (at0[r].mean() if r in at0 else np.nan for r in ("zero", "classical"))
         r = self.train["return"].sel(env=env, algo=self.agents).dropna("episode", how="all")
         per_seed, last = training_reward(r, self.config["report"]["training_reward_last"])
-        has_success = "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any())
+        has_success = self.has_success(env)
+        success = self.at_zero(env, var="success") if has_success else {}
         print(f"### {env_label(env)}: evaluation at 0 % noise\n")
         print(f"Full-length evaluation episodes ({self.rob.sizes['episode']} per seed); training "
               f"reward = mean of each seed's last {last} training episodes (shortened episodes).\n")
@@ -83,8 +88,7 @@ class Report:
             x = at0[algo]
             row = f"| {label(algo)} | {fmt(x)} | {np.nanmedian(x):.1f} | {iqm(x):.1f} | {x.mean() / classical:.2f}x |"
             if has_success:
-                s = self.returns(env, self.rob["scenario"].values[0], algo, [0.0], var="success")
-                row += f" {100 * np.nanmean(s):.0f} % |"
+                row += f" {100 * np.nanmean(success[algo]):.0f} % |"
             if is_reference(algo):
                 row += " (reference) | |"
             else:
@@ -146,15 +150,14 @@ class Report:
               "and HypEMBER beat TD3, every seed of every agent beats zero action (0 % noise)\n")
         print("| env | best agent | x classical | success | best within goal | HypeRL > TD3 | "
               "HypEMBER > TD3 | seeds beating zero |\n|---|---|---|---|---|---|---|---|")
-        first = self.rob["scenario"].values[0]
         for env in self.rob["env"].values:
             at0 = self.at_zero(env)
             mean = {a: float(np.nanmean(at0[a])) for a in at0}
             best = max(self.agents, key=mean.get)
             ratio = mean[best] / mean["classical"]
             success = np.nan
-            if "success" in self.rob and bool(self.rob["success"].sel(env=env).notnull().any()):
-                success = float(np.nanmean(self.returns(env, first, best, [0.0], var="success")))
+            if self.has_success(env):
+                success = float(np.nanmean(self.at_zero(env, var="success")[best]))
             ok = ratio <= goal["within_classical"] and not success < goal["min_success"]
             def beats(a):  # the means, and the paired difference's interval (same episodes)
                 if not {a, "td3"} <= set(self.agents):
