@@ -70,6 +70,8 @@ def report(ds: xr.Dataset, config: dict, env: str) -> list[str]:
             r = run.sel(seed=seed)
             ret, length = r["return"].values, r["length"].values
             keep = ~np.isnan(ret)
+            if not keep.any():
+                continue  # a seed not trained (yet: --from-jobs reads a run in progress)
             ret, length = ret[keep], length[keep]
             loss, qm = r["critic_loss"].values[keep], r["q_mean"].values[keep]
             qs = r["q_std"].values[keep] if "q_std" in r else np.full_like(ret, np.nan)
@@ -80,7 +82,8 @@ def report(ds: xr.Dataset, config: dict, env: str) -> list[str]:
             late, early = np.nanmean(loss[-n // 10:]), np.nanmedian(loss[:n // 2])
             q_late = float(np.nanmean(qm[-n // 10:]))
             alpha = r["alpha"].values[keep] if "alpha" in r else np.zeros_like(ret)
-            q_bound = float(np.nanmax(np.nan_to_num(alpha[-n // 10:]))) * LOG4 / (1 - config["agent_defaults"]["gamma"])
+            gamma = config["agent_defaults"]["gamma"]
+            q_bound = float(np.nanmax(np.nan_to_num(alpha[-n // 10:]))) * LOG4 / (1 - gamma)
             diverged = q_late > q_bound
             listed = ", ".join(str(e) for e in escapes[:8]) + (", ..." if len(escapes) > 8 else "")
             lines.append(f"| {algo} | {seed} | {len(escapes)} ({listed or '-'}) | {signal} {ratio:.1f}x at "
