@@ -21,6 +21,13 @@ agent and seed:
   be. Every reward is at most 0, and a soft value's entropy bonus is worth at most alpha log 4 per
   step (the uniform distribution's entropy on the 2-D action box), so Q <= alpha log 4 / (1 -
   gamma), 0 for the TD3 family.
+With --extrapolation (gyre; needs the trained models, results/<scale>/train/gyre/<algo>/seed<k>.pt)
+it adds what each critic makes of states outside the box: the median of Q(s, pi(s)) over 256
+states with the particle moved D to the right of the box (x = 2 + D; targets, flow parameters,
+times and y drawn as in the episodes), beside -d^2, the cost of the step from there, above which no
+Q can be (every later reward is at most 0; a soft critic may add its entropy bonus, the bound of
+the first table), and the share of those states outside the box (D > 0) where Q is above it. An
+escaped particle's transitions bootstrap from such states.
 Writes markdown to --out (default benchmarks/results/critic_divergence_<scale>_<env>.md).
 """
 from __future__ import annotations
@@ -35,6 +42,7 @@ import xarray as xr
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 WINDOW = 5
+DISTANCES = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)  # to the right of the box's edge x = 2; 0: inside it
 LOG4 = float(np.log(4.0))
 
 
@@ -92,6 +100,40 @@ def report(ds: xr.Dataset, config: dict, env: str) -> list[str]:
     return lines
 
 
+def extrapolation(models: Path, config: dict, states: int = 256) -> list[str]:
+    """Every gyre agent's Q(s, pi(s)) with the particle D to the right of the box (see the module doc)."""
+    import torch
+
+    from hypember import agents
+    from hypember.envs import make_vec
+    from hypember.envs.gyre import vorticity
+
+    torch.set_num_threads(1)
+    kw, steps = config["envs"]["gyre"]["kwargs"], config["envs"]["gyre"]["eval_kwargs"]["max_steps"]
+    rng = np.random.default_rng(0)
+    target = np.column_stack([rng.uniform(*kw["x_range"], states), rng.uniform(*kw["y_range"], states)])
+    mu = np.column_stack([rng.uniform(*kw["beta_range"], states), rng.uniform(*kw["omega_range"], states)])
+    t, y, x_in = rng.uniform(0, steps * kw["dt"], states), rng.uniform(0, 1, states), rng.uniform(0, 2, states)
+    obs, bound = [], []
+    for d in DISTANCES:
+        pos = np.column_stack([x_in if d == 0 else np.full(states, 2.0 + d), y])
+        zeta = vorticity(*pos.T, t, *mu.T, kw["A"])
+        obs.append(np.column_stack([target - pos, zeta, mu]).astype(np.float32))
+        bound.append(-np.sum((target - pos) ** 2, axis=1))
+    venv = make_vec("gyre", 1)
+    spaces = venv.single_observation_space, venv.single_action_space
+    head = " | ".join(f"D = {d:g}" for d in DISTANCES)
+    lines = [f"| agent | seed | {head} | outside, above the bound |", "|---|---|" + "---|" * (len(DISTANCES) + 1),
+             "| bound: -d^2 | | " + " | ".join(f"{np.median(b):,.0f}" for b in bound) + " | |"]
+    for path in sorted(models.glob("*/seed*.pt")):
+        agent = agents.load(path, *spaces)
+        q = [agent.q_values(o, agent.act(o, mode="mean")).mean(0) for o in obs]
+        above = np.mean([qd > b for qd, b, d in zip(q, bound, DISTANCES) if d > 0])
+        lines.append(f"| {path.parent.name} | {path.stem[4:]} | "
+                     + " | ".join(f"{np.median(v):,.0f}" for v in q) + f" | {100 * above:.0f} % |")
+    return lines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scale", default="long")
@@ -99,7 +141,10 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path)
     ap.add_argument("--from-jobs", action="store_true", help="read the per-job training files")
     ap.add_argument("--results", type=Path, default=ROOT / "results")
+    ap.add_argument("--extrapolation", action="store_true", help="Q outside the box (gyre; reads the models)")
     args = ap.parse_args(argv)
+    if args.extrapolation and args.env != "gyre":
+        ap.error("--extrapolation: the gyre only (the KS state has no outside)")
     from hypember import config as hc, cube
 
     config = hc.load(ROOT / "config.yaml", scale=args.scale)
@@ -116,6 +161,11 @@ def main(argv=None) -> int:
         f"{ds.attrs.get('git_commit', '?')[:7]}). Escape: a training episode whose mean cost per step "
         f"exceeds the most a step inside the domain can cost; Q's bound: alpha log 4 / (1 - gamma).", "",
         *report(ds, config, args.env), ""])
+    if args.extrapolation:
+        text += "\n".join([
+            "", "Q(s, pi(s)), median over 256 states, with the particle D to the right of the box (the "
+            "mean of the critics; bound: -d^2, the step's cost, above which no Q can be):", "",
+            *extrapolation(args.results / args.scale / "train" / "gyre", config), ""])
     out = args.out or ROOT / f"benchmarks/results/critic_divergence_{args.scale}_{args.env}.md"
     out.write_text(text)
     print(text)
