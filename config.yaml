@@ -70,6 +70,10 @@ agent_defaults:
   gamma: 0.99
   tau: 0.005
   policy_delay: 2     # TD3 family: actor and target updates every 2nd; the sunrise family overrides it
+  # null: the networks see the raw observation (the paper). c > 0: they see c tanh(o / c), which
+  # bounds what a critic meets outside the visited states (the gyre's particle may leave the box,
+  # where the hypernetwork critics extrapolate like a polynomial: REPRODUCTION.md, The long scale).
+  obs_squash: null
 
 algorithms:
   td3:

@@ -32,6 +32,8 @@ $defs:
   device: {enum: [auto, cpu, cuda]}
   precision: {enum: [fp32, bf16]}
   compile: {type: boolean}
+  obs_squash:  # null: the networks see the raw observation; c > 0: c tanh(o / c), bounded by c
+    {type: [number, "null"], exclusiveMinimum: 0}
   runtime_choices:  # the runtime keys an agent takes from config.yaml's runtime as they are
     type: object
     properties: {device: {$ref: "#/$defs/device"}, precision: {$ref: "#/$defs/precision"},
@@ -96,6 +98,7 @@ $defs:
       log_std_bounds: {$ref: "#/$defs/range"}
       ucb_eta: {$ref: "#/$defs/nonneg"}
       bellman_temperature: {$ref: "#/$defs/nonneg"}     # 0: unweighted backups
+      obs_squash: {$ref: "#/$defs/obs_squash"}
     additionalProperties: false
     if: {properties: {family: {const: td3}}}
     then:  # TD3: the targets follow the actor (policy_delay); no ensemble keys
@@ -115,7 +118,7 @@ $defs:
   agent:  # what an agent is built from: agent_defaults merged with its algorithms entry
     allOf:
       - {$ref: "#/$defs/algorithm"}
-      - {required: [gamma, tau, policy_delay]}
+      - {required: [gamma, tau, policy_delay, obs_squash]}
   case:
     type: object
     additionalProperties: false
@@ -174,11 +177,12 @@ properties:
   agent_defaults:
     type: object
     additionalProperties: false
-    required: [gamma, tau, policy_delay]
+    required: [gamma, tau, policy_delay, obs_squash]
     properties:
       gamma: {type: number, minimum: 0, maximum: 1}
       tau: {type: number, exclusiveMinimum: 0, maximum: 1}
       policy_delay: {$ref: "#/$defs/posint"}
+      obs_squash: {$ref: "#/$defs/obs_squash"}
   algorithms:
     type: object
     minProperties: 1

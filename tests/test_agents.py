@@ -31,8 +31,8 @@ NETS = {
 
 def hparams(name, **extra):
     actor, critic = NETS[name]
-    hp = {"gamma": 0.99, "tau": 0.005, "policy_delay": 2, "actor": actor, "critic": critic,
-          "critic_loss": "huber", "actor_lr": 1e-3, "critic_lr": 1e-3}
+    hp = {"gamma": 0.99, "tau": 0.005, "policy_delay": 2, "obs_squash": None, "actor": actor,
+          "critic": critic, "critic_loss": "huber", "actor_lr": 1e-3, "critic_lr": 1e-3}
     if not agents.is_ensemble(name):
         hp.update(family="td3", explore_noise=0.1, target_noise=0.2, noise_clip=0.5)
     else:
@@ -384,6 +384,7 @@ def test_unknown_agent_name():
     ("seed", -1, "'seed': -1 is not an int"),
     ("threads", 0, "'threads': 0 is not None or an int >= 1"),
     ("explore_noise", -0.1, "'explore_noise'"),
+    ("obs_squash", 0.0, "'obs_squash': 0.0 is less than or equal to the minimum of 0"),
     ("actor", {"type": "hyper", "trunk": [8], "blocks": 0, "generated": [4]}, r"'actor\.type': td3 trains a 'mlp'"),
     ("critic", {"type": "mlp", "hidden": "256"}, r"'critic\.hidden': '256' is not of type 'array'"),
 ])
@@ -481,3 +482,36 @@ def test_device_auto_and_threads():
     if not torch.cuda.is_available():
         with pytest.raises(ValueError, match="no CUDA"):
             make("td3", device="cuda")
+
+
+# ------------------------------------------------------------------ obs_squash
+@pytest.mark.parametrize("name", ["hyperl", "hypember", "td3"])
+def test_obs_squash_bounds_what_the_networks_see_far_outside(name):
+    """A hypernetwork's generated weights grow with the observation and multiply it, so far out its
+    critic grows like a power of the distance; with obs_squash c every network sees c tanh(o / c),
+    so its values there stay those of the box's edge."""
+    raw, squashed = make(name, seed=1), make(name, seed=1, obs_squash=2.0)
+    base = np.array([1.0, -0.5, 0.3], np.float32)
+    far = np.stack([base * d for d in (1.0, 30.0, 300.0, 3000.0)])
+    act = np.tile(ACT.sample()[None], (4, 1))
+    q_raw, q_sq = raw.q_values(far, act).mean(0), squashed.q_values(far, act).mean(0)
+    assert abs(q_sq[3] - q_sq[2]) < 1e-6 * max(1.0, abs(q_sq[2]))  # tanh saturated: the same input
+    np.testing.assert_array_equal(squashed.act(far[2], mode="mean"), squashed.act(far[3], mode="mean"))
+    if name != "td3":  # the raw hypernetwork critic grows much faster than the distance (x10)
+        assert abs(q_raw[3] - q_raw[0]) > 100 * abs(q_raw[2] - q_raw[0])
+    b = batch()  # the update sees the squashed batch too: far out is the box's edge
+    far_batch = {**b, "obs": b["obs"] * 1e4, "next_obs": b["next_obs"] * 1e4}
+    edge_batch = {**b, "obs": b["obs"] * 1e5, "next_obs": b["next_obs"] * 1e5}
+    twin = make(name, seed=1, obs_squash=2.0)
+    assert float(squashed.update(far_batch)["critic_loss"]) == float(twin.update(edge_batch)["critic_loss"])
+
+
+def test_agent_files_written_before_obs_squash_load_as_trained(tmp_path):
+    agent = make("hyperl", seed=2)
+    state = agent.state_dict()
+    state["header"]["hparams"].pop("obs_squash")
+    torch.save(state, tmp_path / "old.pt")
+    loaded = agents.load(tmp_path / "old.pt", OBS, ACT)
+    assert loaded.hparams["obs_squash"] is None
+    obs = np.array([0.2, -0.1, 0.4], np.float32)
+    np.testing.assert_array_equal(loaded.act(obs, mode="mean"), agent.act(obs, mode="mean"))

@@ -40,6 +40,10 @@ def is_ensemble(name: str) -> bool:
     return agent_class(name).ensemble
 
 
+# Keys added after agent files were first written, with the value those files were trained with.
+LEGACY_HPARAMS = {"obs_squash": None}
+
+
 def make(name: str, observation_space, action_space, **hparams) -> AgentBase:
     """Build agent `name` (one of NAMES) for the given gymnasium Box spaces."""
     return agent_class(name)(name, observation_space, action_space, hparams)
@@ -60,7 +64,8 @@ def load(path, observation_space, action_space, **runtime) -> AgentBase:
         head = state["header"]
     except Exception as err:
         raise OSError(f"{path}: unreadable agent file ({err}); delete it and rerun its train job") from err
-    agent = make(head["name"], observation_space, action_space, **{**head["hparams"], **runtime})
+    hparams = {**LEGACY_HPARAMS, **head["hparams"], **runtime}
+    agent = make(head["name"], observation_space, action_space, **hparams)
     agent.load_state_dict(state)
     return agent
 

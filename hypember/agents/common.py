@@ -212,7 +212,12 @@ class AgentBase:
         arr = np.asarray(obs) if not isinstance(obs, torch.Tensor) else obs
         single = arr.ndim == 1
         t = self._tensor(arr[None] if single else arr, "obs", (None, self.obs_dim))
-        return t, single
+        return self._squash(t), single
+
+    def _squash(self, obs: torch.Tensor) -> torch.Tensor:
+        """What every network sees of an observation: itself, or c tanh(o / c) with obs_squash c."""
+        c = self.hparams["obs_squash"]
+        return obs if c is None else c * torch.tanh(obs / c)
 
     def _batch(self, batch: dict):
         need = ("obs", "action", "reward", "next_obs", "terminated")
@@ -225,7 +230,7 @@ class AgentBase:
         rew = self._tensor(batch["reward"], "batch['reward']", (b,))
         nobs = self._tensor(batch["next_obs"], "batch['next_obs']", (b, self.obs_dim))
         term = self._tensor(batch["terminated"], "batch['terminated']", (b,))
-        return obs, self.to_unit(act), rew, nobs, term
+        return self._squash(obs), self.to_unit(act), rew, self._squash(nobs), term
 
     def critic_loss(self, q: torch.Tensor, y: torch.Tensor, w: torch.Tensor | None = None):
         """q, y (members, B) -> sum over members of the (weighted) batch mean of MSE or Huber."""
