@@ -27,6 +27,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -75,7 +77,16 @@ def run(env_name: str, algo: str, updates_per_episode: int, updates: int, settin
             "train_cpu_s": [float(x) for x in log["eval_train_wall_time"].values],
             "updates": [int(x) for x in log["eval_updates"].values],
             "return": [float(x) for x in curve.values],
-            "success": [float(x) for x in success.values]}
+            "success": [float(x) for x in success.values],
+            # a diverging critic shows here first: its loss and mean Q per tenth of the episodes
+            "critic_loss": tenths(log["critic_loss"].values),
+            "q_mean": tenths(log["q_mean"].values) if "q_mean" in log else []}
+
+
+def tenths(x) -> list[float]:
+    """Means over each tenth of the episodes (NaN episodes, e.g. warm-up, left out)."""
+    return [float(np.nanmean(part)) if np.isfinite(part).any() else math.nan
+            for part in np.array_split(np.asarray(x, float), 10)]
 
 
 def references(env_name: str) -> dict:
@@ -124,12 +135,14 @@ def main(argv=None) -> int:
              f"On these episodes classical control earns {refs['classical']:.1f}{success('classical')} "
              f"and zero action {refs['zero']:.1f}{success('zero')}; 2 x classical is {2 * refs['classical']:.1f}.", "",
              "| agent | setting | seed | updates / episode | episodes | CPU-s at the evaluations "
-             "| return at the evaluations | success at the evaluations | best | last |", "|---" * 10 + "|"]
+             "| return at the evaluations | success at the evaluations | best | last "
+             "| critic loss per tenth of the episodes |", "|---" * 11 + "|"]
     for r in runs:
         lines.append(f"| {r['algo']} | {r['setting'] or 'quick'} | {r['seed']} | {r['updates_per_episode']} | {r['episodes']} | "
                      f"{', '.join(f'{s:.0f}' for s in r['train_cpu_s'])} | "
                      f"{', '.join(f'{x:.0f}' for x in r['return'])} | "
-                     f"{', '.join(f'{x:.1f}' for x in r['success'])} | {max(r['return']):.0f} | {r['return'][-1]:.0f} |")
+                     f"{', '.join(f'{x:.1f}' for x in r['success'])} | {max(r['return']):.0f} | {r['return'][-1]:.0f} | "
+                     f"{', '.join(f'{x:.2g}' for x in r['critic_loss'])} |")
     text = "\n".join(lines) + "\n"
     print(text)
     out = ROOT / "benchmarks" / "results" / f"study_budget_{args.env}{args.name}"
