@@ -88,7 +88,7 @@ SEEDS = {"polyl0_td3": (0, 1, 2)}  # the narrowest margin: median over seeds; ot
 
 def hparams(name: str, **extra) -> dict:
     family = agents.AGENTS[name][0]
-    hp = {"gamma": 0.95, "tau": 0.01, "policy_delay": 2, **BASE[family]}
+    hp = {"gamma": 0.95, "tau": 0.01, "policy_delay": 2, "obs_squash": None, **BASE[family]}
     if name == "polyl0_td3":
         hp["actor"] = dict(POLY)
     hp.update(SMALL[name])
