@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 import torch
 
 from hypember import agents
-from hypember.agents import select
+from hypember.agents import common, select
 
 OBS = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
 ACT = gym.spaces.Box(np.array([0.0, -1.0], np.float32), np.array([3.0, 1.0], np.float32))
@@ -515,3 +516,13 @@ def test_agent_files_written_before_obs_squash_load_as_trained(tmp_path):
     assert loaded.hparams["obs_squash"] is None
     obs = np.array([0.2, -0.1, 0.4], np.float32)
     np.testing.assert_array_equal(loaded.act(obs, mode="mean"), agent.act(obs, mode="mean"))
+
+
+def test_bf16_warns_where_the_cpu_emulates_it():
+    """bf16 without AMX or AVX512-BF16 is emulated (12-25x slower than fp32): the agent says so."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        make("td3", precision="bf16", device="cpu")
+        make("td3", precision="fp32", device="cpu")
+    emulated = [w for w in caught if "without native bf16" in str(w.message)]
+    assert len(emulated) == (0 if common.native_bf16() else 1), [str(w.message) for w in caught]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -127,6 +128,11 @@ def cpp_compiler() -> str | None:
     return os.environ.get("CXX") or shutil.which("g++") or shutil.which("clang++")
 
 
+def native_bf16() -> bool:
+    """Whether oneDNN runs bf16 matrix products natively on this CPU (AMX or AVX512-BF16)."""
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
 def resolve_device(device: str) -> torch.device:
     if device == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -165,6 +171,10 @@ class AgentBase:
         if self.device.type == "cpu":
             tune_allocator()
         self.bf16 = hp["precision"] == "bf16"
+        if self.bf16 and self.device.type == "cpu" and not native_bf16():
+            warnings.warn(f"agent {name!r}: precision bf16 on a CPU without native bf16 (no AMX or "
+                          "AVX512-BF16): its matrix products are emulated, 12-25x slower than fp32 "
+                          "(docs/speed.md); runtime.precision fp32 is faster here", stacklevel=2)
         self.center = torch.as_tensor((high + low) / 2, dtype=torch.float32, device=self.device)
         self.scale = torch.as_tensor((high - low) / 2, dtype=torch.float32, device=self.device)
         # initialisation draws from a CPU generator (same weights on every device), sampling
