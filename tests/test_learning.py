@@ -160,9 +160,9 @@ def test_agent_beats_random(name):
           f"random {rand:.2f} zero {zero:.2f} ({elapsed:.1f} s)")
     # random about -309, zero action about -300, the trained agents -1 to -6
     mid = statistics.median(learned)
+    # no time bound: speed is benchmarks/bench_agents.py's, and on a CPU that emulates bf16 this
+    # test takes several times as long (docs/speed.md)
     assert mid > 0.05 * rand and mid > 0.05 * zero, (name, learned, rand, zero)
-    if THREADS == 1:  # the time bound is for the default; more threads on a busy CPU can crawl
-        assert elapsed < 45
 
 
 @pytest.mark.parametrize("name", ["td3", "hypember"])
