@@ -106,7 +106,7 @@ def extrapolation(models: Path, config: dict, states: int = 256) -> list[str]:
 
     from hypember import agents
     from hypember.envs import make_vec
-    from hypember.envs.gyre import vorticity
+    from hypember.envs.gyre import observation
 
     torch.set_num_threads(1)
     kw, steps = config["envs"]["gyre"]["kwargs"], config["envs"]["gyre"]["eval_kwargs"]["max_steps"]
@@ -117,8 +117,7 @@ def extrapolation(models: Path, config: dict, states: int = 256) -> list[str]:
     obs, bound = [], []
     for d in DISTANCES:
         pos = np.column_stack([x_in if d == 0 else np.full(states, 2.0 + d), y])
-        zeta = vorticity(*pos.T, t, *mu.T, kw["A"])
-        obs.append(np.column_stack([target - pos, zeta, mu]).astype(np.float32))
+        obs.append(observation(pos, target, t, mu, mu, kw["A"]))
         bound.append(-np.sum((target - pos) ** 2, axis=1))
     venv = make_vec("gyre", 1)
     spaces = venv.single_observation_space, venv.single_action_space

@@ -44,6 +44,13 @@ def vorticity(x, y, t, beta, omega, A=0.1):
     return np.pi * A * np.sin(np.pi * y) * bracket
 
 
+def observation(pos, target, t, flow_mu, seen_mu, A=0.1) -> np.ndarray:
+    """The observation [target - pos, zeta(pos, t) of the flow flow_mu, seen_mu] (n, 5) float32 of
+    particles at pos (n, 2), anywhere (the vorticity formula holds outside the box too)."""
+    zeta = vorticity(pos[:, 0], pos[:, 1], t, flow_mu[:, 0], flow_mu[:, 1], A)
+    return np.column_stack([target - pos, zeta, seen_mu]).astype(np.float32)
+
+
 class GyreVecEnv(EnvSpec):
     """n navigation episodes in lockstep (no autoreset).
 
@@ -151,10 +158,7 @@ class GyreVecEnv(EnvSpec):
         return self._obs.copy(), reward, terminated, truncated, self._info()
 
     def _observe(self, mu) -> np.ndarray:
-        x, y = self._pos.T
-        zeta = vorticity(x, y, self._steps * self.dt, mu[:, 0], mu[:, 1], self.A)
-        obs = np.column_stack([self.target - self._pos, zeta, self.mu])
-        return obs.astype(np.float32)
+        return observation(self._pos, self.target, self._steps * self.dt, mu, self.mu, self.A)
 
     def _info(self) -> dict:
         return {"mu": self.mu.copy(), "distance": np.linalg.norm(self.target - self._pos, axis=1)}
