@@ -518,11 +518,15 @@ def test_agent_files_written_before_obs_squash_load_as_trained(tmp_path):
     np.testing.assert_array_equal(loaded.act(obs, mode="mean"), agent.act(obs, mode="mean"))
 
 
-def test_bf16_warns_where_the_cpu_emulates_it():
-    """bf16 without AMX or AVX512-BF16 is emulated (12-25x slower than fp32): the agent says so."""
+@pytest.mark.parametrize("kernels", [True, False, None])  # None: this CPU's own answer
+def test_bf16_warns_where_the_cpu_emulates_it(kernels, monkeypatch):
+    """bf16 without oneDNN's bf16 kernels is emulated (12-25x slower than fp32): the agent says so,
+    and only then (an fp32 agent never warns)."""
+    if kernels is not None:
+        monkeypatch.setattr(common, "native_bf16", lambda: kernels)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         make("td3", precision="bf16", device="cpu")
         make("td3", precision="fp32", device="cpu")
-    emulated = [w for w in caught if "without native bf16" in str(w.message)]
+    emulated = [w for w in caught if "without oneDNN bf16 kernels" in str(w.message)]
     assert len(emulated) == (0 if common.native_bf16() else 1), [str(w.message) for w in caught]

@@ -129,7 +129,8 @@ def cpp_compiler() -> str | None:
 
 
 def native_bf16() -> bool:
-    """Whether oneDNN runs bf16 matrix products natively on this CPU (AMX or AVX512-BF16)."""
+    """Whether oneDNN has bf16 kernels for this CPU (AVX512 or better: AVX512-BF16 and AMX run
+    bf16 natively, plain AVX512 converts in its kernels); without them bf16 is emulated."""
     return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
 
 
@@ -172,8 +173,9 @@ class AgentBase:
             tune_allocator()
         self.bf16 = hp["precision"] == "bf16"
         if self.bf16 and self.device.type == "cpu" and not native_bf16():
-            warnings.warn(f"agent {name!r}: precision bf16 on a CPU without native bf16 (no AMX or "
-                          "AVX512-BF16): its matrix products are emulated, 12-25x slower than fp32 "
+            warnings.warn(f"agent {name!r}: precision bf16 on a CPU without oneDNN bf16 kernels "
+                          f"({torch.backends.cpu.get_cpu_capability()}, no AVX512): its matrix "
+                          "products are emulated, 12-25x slower than fp32 on the CPU measured "
                           "(docs/speed.md); runtime.precision fp32 is faster here", stacklevel=2)
         self.center = torch.as_tensor((high + low) / 2, dtype=torch.float32, device=self.device)
         self.scale = torch.as_tensor((high - low) / 2, dtype=torch.float32, device=self.device)
