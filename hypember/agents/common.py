@@ -174,7 +174,7 @@ class AgentBase:
         self.bf16 = hp["precision"] == "bf16"
         if self.bf16 and self.device.type == "cpu" and not native_bf16():
             warnings.warn(f"agent {name!r}: precision bf16 on a CPU without oneDNN bf16 kernels "
-                          f"({torch.backends.cpu.get_cpu_capability()}, no AVX512): its matrix "
+                          f"(capability {torch.backends.cpu.get_cpu_capability()}): its matrix "
                           "products are emulated, 12-25x slower than fp32 on the CPU measured "
                           "(docs/speed.md); runtime.precision fp32 is faster here", stacklevel=2)
         self.center = torch.as_tensor((high + low) / 2, dtype=torch.float32, device=self.device)
