@@ -126,8 +126,35 @@ def wait_for(condition, timeout: float, what: str, proc: subprocess.Popen | None
     raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
 
 
+# ------------------------------------------------------------------ parallel runs (pytest-xdist)
+# The tests that run snakemake in the project itself or read its results/smoke (the notebooks'
+# defaults), and those that share the private Slurm cluster, run on one worker in their collection
+# order (--dist loadgroup): the smoke run is built once, before the notebooks read it, and one
+# Slurm cluster starts. Every other test is independent and goes to whichever worker is free.
+PROJECT_GROUP = "project"
+PROJECT_FIXTURES = {"local_smoke", "slurm"}
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the marks
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if (item.path.suffix == ".ipynb" or item.path.name == "test_pipeline.py"
+                or PROJECT_FIXTURES & set(getattr(item, "fixturenames", ()))):
+            item.add_marker(pytest.mark.xdist_group(PROJECT_GROUP))
+
+
 # ------------------------------------------------------------------ shared fixtures
 TIMINGS: dict[str, str] = {}
+
+
+def pytest_sessionfinish(session):
+    if hasattr(session.config, "workeroutput"):  # an xdist worker: hand the timings to the controller
+        session.config.workeroutput["hypember_timings"] = TIMINGS
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    TIMINGS.update(getattr(node, "workeroutput", {}).get("hypember_timings", {}))
 
 
 def pytest_terminal_summary(terminalreporter):
