@@ -7,6 +7,12 @@ installed one); its results land under <copy>/results/<scale>.
 from __future__ import annotations
 
 import os
+
+if "PYTEST_XDIST_WORKER" in os.environ:  # before numpy and torch load: two workers share two cores,
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # and a second BLAS thread each only spins
+
+import fcntl
+import json
 import re
 import shutil
 import signal
@@ -127,20 +133,24 @@ def wait_for(condition, timeout: float, what: str, proc: subprocess.Popen | None
 
 
 # ------------------------------------------------------------------ parallel runs (pytest-xdist)
-# The tests that run snakemake in the project itself or read its results/smoke (the notebooks'
-# defaults), and those that share the private Slurm cluster, run on one worker in their collection
-# order (--dist loadgroup): the smoke run is built once, before the notebooks read it, and one
-# Slurm cluster starts. Every other test is independent and goes to whichever worker is free.
-PROJECT_GROUP = "project"
-PROJECT_FIXTURES = {"local_smoke", "slurm"}
+# --dist loadgroup runs a group's tests on one worker, in collection order. "project": the tests
+# that run snakemake in the project itself or read its results/smoke (the notebooks' defaults), so
+# the notebooks come after the smoke run. "slurm": the tests that share the private Slurm cluster,
+# so one cluster starts. Every other test goes to whichever worker is free.
+def xdist_group(item) -> str | None:
+    fixtures = set(getattr(item, "fixturenames", ()))
+    if "slurm" in fixtures:
+        return "slurm"
+    if item.path.suffix == ".ipynb" or item.path.name == "test_pipeline.py" or "local_smoke" in fixtures:
+        return "project"
+    return None
 
 
 @pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the marks
 def pytest_collection_modifyitems(items):
     for item in items:
-        if (item.path.suffix == ".ipynb" or item.path.name == "test_pipeline.py"
-                or PROJECT_FIXTURES & set(getattr(item, "fixturenames", ()))):
-            item.add_marker(pytest.mark.xdist_group(PROJECT_GROUP))
+        if group := xdist_group(item):
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 # ------------------------------------------------------------------ shared fixtures
@@ -177,23 +187,30 @@ def steps_done(output: str) -> int:
 
 
 @pytest.fixture(scope="session")
-def local_smoke():
+def local_smoke(tmp_path_factory):
     """The whole smoke pipeline, run locally in the project itself, exactly as
     tests/test_pipeline.py's fixture runs it (`snakemake --cores 2 --config scale=smoke`), so the
-    two share one run: results/smoke is only ever built here, never altered. Timed when it had
-    work to do (in CI: a run from scratch). HYPEMBER_LOCAL_SMOKE=<project folder> reuses a finished
-    run elsewhere instead."""
+    two share one run: results/smoke is only ever built here, never altered. Built once per pytest
+    run: the first worker to need it builds it under a lock, the others wait for it and find it up
+    to date. Timed when it had work to do (in CI: a run from scratch).
+    HYPEMBER_LOCAL_SMOKE=<project folder> reuses a finished run elsewhere instead."""
     reuse = os.environ.get("HYPEMBER_LOCAL_SMOKE")  # a finished local smoke run elsewhere (development)
     if reuse:
         return SimpleNamespace(project=Path(reuse), results=Path(reuse) / "results" / "smoke", wall_s=None, jobs=0)
-    started = time.perf_counter()
-    done = run_snakemake(ROOT, "--config", "scale=smoke")
-    wall = time.perf_counter() - started
-    jobs = steps_done(done.stdout + done.stderr)
-    if jobs:
-        TIMINGS["smoke pipeline, local (--cores 2)"] = f"{wall:.0f} s for {jobs} jobs"
-    return SimpleNamespace(project=ROOT, results=ROOT / "results" / "smoke", wall_s=wall if jobs else None,
-                           jobs=jobs)
+    shared = tmp_path_factory.getbasetemp()
+    shared = shared.parent if "PYTEST_XDIST_WORKER" in os.environ else shared  # the run's, not the worker's
+    record = shared / "local_smoke.json"
+    with open(shared / "local_smoke.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not record.exists():
+            started = time.perf_counter()
+            done = run_snakemake(ROOT, "--config", "scale=smoke")
+            wall = time.perf_counter() - started
+            jobs = steps_done(done.stdout + done.stderr)
+            if jobs:
+                TIMINGS["smoke pipeline, local (--cores 2)"] = f"{wall:.0f} s for {jobs} jobs"
+            record.write_text(json.dumps({"wall_s": wall if jobs else None, "jobs": jobs}))
+    return SimpleNamespace(project=ROOT, results=ROOT / "results" / "smoke", **json.loads(record.read_text()))
 
 
 @pytest.fixture(scope="session")

@@ -81,8 +81,9 @@ def one_job_per_rule(env: str = "gyre", algo: str = "hyperl", ref: str = "zero")
             + [f"{r}/train/{env}/{ref}/eval.nc", f"{r}/cases/{env}/{algo}.nc", f"{r}/cases/{env}/{ref}.nc"])
 
 
-def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tmp_path):
-    """One job of each job rule (8 jobs) through sbatch, against the local smoke run's files."""
+def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, request, tmp_path):
+    """One job of each job rule (8 jobs) through sbatch, against the local smoke run's files (asked
+    for once the Slurm run is done: under pytest-xdist another worker builds it meanwhile)."""
     project = copy_project(tmp_path / "project")
     targets = one_job_per_rule()
     started = time.perf_counter()
@@ -92,8 +93,7 @@ def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, local_smoke, tm
     out = done.stdout + done.stderr
     jobs = steps_done(out)
     TIMINGS["smoke pipeline, local Slurm (1 node, 2 CPUs)"] = f"{wall:.0f} s for {jobs} jobs"
-    if local_smoke.wall_s:
-        TIMINGS["Slurm / local wall time"] = f"{wall / local_smoke.wall_s:.2f}"
+    local_smoke = request.getfixturevalue("local_smoke")
 
     # every job went through sbatch, and Slurm saw all of them finish
     run_id = re.search(r"SLURM run ID: (\S+)", out)[1]
