@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import io
 import math
+import subprocess
+import sys
 import warnings
 
 import gymnasium as gym
@@ -275,14 +277,49 @@ def test_sunrise_actor_delay_and_target_delay_are_independent():
 
 def test_optimisers_as_in_the_authors_code():
     poly = make("polyl0_td3")
-    assert isinstance(poly.actor_opt, torch.optim.AdamW)
-    assert poly.actor_opt.param_groups[0]["weight_decay"] == 0.01
-    assert poly.actor_opt.param_groups[0]["lr"] == 1e-3
-    assert type(poly.critic_opt) is torch.optim.Adam
-    assert type(make("td3").actor_opt) is torch.optim.Adam
+    assert isinstance(poly.actor_opt.optimizer, torch.optim.AdamW)
+    assert poly.actor_opt.optimizer.param_groups[0]["weight_decay"] == 0.01
+    assert poly.actor_opt.optimizer.param_groups[0]["lr"] == 1e-3
+    assert type(poly.critic_opt.optimizer) is torch.optim.Adam
+    assert type(make("td3").actor_opt.optimizer) is torch.optim.Adam
     ens = make("hypember")
-    assert ens.alpha_opt.param_groups[0]["betas"] == (0.5, 0.999)
-    assert ens.actor_opt.param_groups[0]["betas"] == (0.9, 0.999)
+    assert ens.alpha_opt.optimizer.param_groups[0]["betas"] == (0.5, 0.999)
+    assert ens.actor_opt.optimizer.param_groups[0]["betas"] == (0.9, 0.999)
+
+
+ACT_ONLY = """
+import sys
+import gymnasium as gym
+import numpy as np
+from hypember import agents
+obs = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)  # OBS and ACT
+act = gym.spaces.Box(np.array([0.0, -1.0], np.float32), np.array([3.0, 1.0], np.float32))
+agent = agents.load(sys.argv[1], obs, act)
+agent.act(np.zeros(3, np.float32), mode="mean")
+agents.save(agent, sys.argv[2])
+print("torch._dynamo" in sys.modules)
+"""
+
+
+@pytest.mark.parametrize("name", ["td3", "hypember"])
+def test_an_agent_that_only_acts_builds_no_optimiser(name, tmp_path):
+    """Sweeps and cases load an agent and act: no optimiser is built (building one imports
+    torch._dynamo, seconds a job), and the agent saved again keeps the optimiser state it was
+    loaded with, which a training run resumed from it then uses."""
+    agent = make(name)
+    for i in range(3):
+        agent.update(batch(seed=i))
+    agents.save(agent, tmp_path / "trained.pt")
+    done = subprocess.run([sys.executable, "-c", ACT_ONLY, tmp_path / "trained.pt", tmp_path / "again.pt"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.split()[-1] == "False", "acting imported torch._dynamo"
+    ours, again = agent.state_dict(), torch.load(tmp_path / "again.pt", weights_only=False)
+    for key in [k for k in ours if k.endswith("_opt")]:
+        assert ours[key]["state"].keys() == again[key]["state"].keys() and ours[key]["state"], key
+        for param, state in ours[key]["state"].items():
+            for field, value in state.items():
+                assert torch.equal(value, again[key]["state"][param][field]), (key, param, field)
 
 
 @pytest.mark.parametrize("name", agents.NAMES)

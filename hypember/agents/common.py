@@ -256,7 +256,7 @@ class AgentBase:
 
     # ---- checkpoints -----------------------------------------------------------------------
     def _parts(self) -> dict:
-        """name -> nn.Module | torch.optim.Optimizer | torch.Tensor to checkpoint."""
+        """name -> nn.Module | LazyOptimizer | torch.Tensor to checkpoint."""
         raise NotImplementedError
 
     def header(self) -> dict:
@@ -346,17 +346,55 @@ def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) ->
         torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
+class LazyOptimizer:
+    """A torch optimiser built at its first use. Building or loading one imports torch._dynamo
+    (torch.optim's methods are wrapped by it), about 3 s on a 2-core EPYC: a third of a smoke
+    sweep job, which only acts and never steps. A state loaded before that is handed over then."""
+
+    def __init__(self, build):
+        self._build, self._optimizer, self._state = build, None, None
+
+    @property
+    def optimizer(self) -> torch.optim.Optimizer:
+        if self._optimizer is None:
+            self._optimizer = self._build()
+            if self._state is not None:
+                self._optimizer.load_state_dict(self._state)
+                self._state = None
+        return self._optimizer
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        self.optimizer.zero_grad(set_to_none=set_to_none)
+
+    def step(self) -> None:
+        self.optimizer.step()
+
+    def state_dict(self) -> dict:
+        unbuilt = self._optimizer is None and self._state is not None
+        return copy.deepcopy(self._state) if unbuilt else self.optimizer.state_dict()
+
+    def load_state_dict(self, state: dict) -> None:
+        if self._optimizer is None:
+            self._state = state
+        else:
+            self._optimizer.load_state_dict(state)
+
+
 def make_adam(params, lr: float, device: torch.device, *, betas=(0.9, 0.999),
-              weight_decay: float | None = None) -> torch.optim.Optimizer:
+              weight_decay: float | None = None) -> LazyOptimizer:
     """Adam (fused where the build allows), or AdamW with decoupled `weight_decay` when given."""
     params = list(params)
     cls, extra = torch.optim.Adam, {}
     if weight_decay is not None:
         cls, extra = torch.optim.AdamW, {"weight_decay": weight_decay}
-    try:
-        return cls(params, lr=lr, betas=betas, fused=True, **extra)
-    except (RuntimeError, TypeError):  # fused unsupported on this device/build
-        return cls(params, lr=lr, betas=betas, foreach=True, **extra)
+
+    def build():
+        try:
+            return cls(params, lr=lr, betas=betas, fused=True, **extra)
+        except (RuntimeError, TypeError):  # fused unsupported on this device/build
+            return cls(params, lr=lr, betas=betas, foreach=True, **extra)
+
+    return LazyOptimizer(build)
 
 
 def set_requires_grad(module: torch.nn.Module, flag: bool) -> None:
