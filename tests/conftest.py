@@ -151,6 +151,9 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if group := xdist_group(item):
             item.add_marker(pytest.mark.xdist_group(group))
+    # the slow tests (a minute or more each) first, so that no worker is left with one at the end;
+    # a stable sort, so the notebooks stay after the tests of their group
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 # ------------------------------------------------------------------ shared fixtures

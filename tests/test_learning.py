@@ -165,6 +165,7 @@ def test_agent_beats_random(name):
     assert mid > 0.05 * rand and mid > 0.05 * zero, (name, learned, rand, zero)
 
 
+@pytest.mark.slow  # minutes where the CPU emulates bf16
 @pytest.mark.parametrize("name", ["td3", "hypember"])
 def test_agent_learns_in_bf16(name):
     """precision: bf16 (autocast of the networks) keeps the learning quality on this task."""

@@ -13,6 +13,7 @@ import os
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import xarray as xr
 import yaml
 
@@ -122,6 +123,7 @@ def oscillator_config(raw: dict) -> dict:
     return cfg
 
 
+@pytest.mark.slow
 def test_a_new_environment_runs_through_the_smoke_pipeline(tmp_path):
     from conftest import ROOT, copy_project, run_snakemake
 
