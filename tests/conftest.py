@@ -146,7 +146,7 @@ def xdist_group(item) -> str | None:
     return None
 
 
-@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the marks
+@pytest.hookimpl(tryfirst=True)  # before the other plugins see the order (xdist reads the groups after)
 def pytest_collection_modifyitems(items):
     for item in items:
         if group := xdist_group(item):
