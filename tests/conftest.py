@@ -12,7 +12,6 @@ if "PYTEST_XDIST_WORKER" in os.environ:  # before numpy and torch load: two work
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # and a second BLAS thread each only spins
 
 import fcntl
-import json
 import re
 import shutil
 import signal
@@ -194,26 +193,25 @@ def local_smoke(tmp_path_factory):
     """The whole smoke pipeline, run locally in the project itself, exactly as
     tests/test_pipeline.py's fixture runs it (`snakemake --cores 2 --config scale=smoke`), so the
     two share one run: results/smoke is only ever built here, never altered. Built once per pytest
-    run: the first worker to need it builds it under a lock, the others wait for it and find it up
-    to date. Timed when it had work to do (in CI: a run from scratch).
+    run: the first worker to need it builds it under a lock, the others wait for it and take it
+    as built. Timed when it had work to do (in CI: a run from scratch).
     HYPEMBER_LOCAL_SMOKE=<project folder> reuses a finished run elsewhere instead."""
     reuse = os.environ.get("HYPEMBER_LOCAL_SMOKE")  # a finished local smoke run elsewhere (development)
-    if reuse:
-        return SimpleNamespace(project=Path(reuse), results=Path(reuse) / "results" / "smoke", wall_s=None, jobs=0)
-    shared = tmp_path_factory.getbasetemp()
-    shared = shared.parent if "PYTEST_XDIST_WORKER" in os.environ else shared  # the run's, not the worker's
-    record = shared / "local_smoke.json"
-    with open(shared / "local_smoke.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if not record.exists():
-            started = time.perf_counter()
-            done = run_snakemake(ROOT, "--config", "scale=smoke")
-            wall = time.perf_counter() - started
-            jobs = steps_done(done.stdout + done.stderr)
-            if jobs:
-                TIMINGS["smoke pipeline, local (--cores 2)"] = f"{wall:.0f} s for {jobs} jobs"
-            record.write_text(json.dumps({"wall_s": wall if jobs else None, "jobs": jobs}))
-    return SimpleNamespace(project=ROOT, results=ROOT / "results" / "smoke", **json.loads(record.read_text()))
+    project = Path(reuse) if reuse else ROOT
+    if not reuse:
+        shared = tmp_path_factory.getbasetemp()
+        shared = shared.parent if "PYTEST_XDIST_WORKER" in os.environ else shared  # the run's, not the worker's
+        built = shared / "local_smoke.built"
+        with open(shared / "local_smoke.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if not built.exists():
+                started = time.perf_counter()
+                done = run_snakemake(ROOT, "--config", "scale=smoke")
+                wall = time.perf_counter() - started
+                if jobs := steps_done(done.stdout + done.stderr):
+                    TIMINGS["smoke pipeline, local (--cores 2)"] = f"{wall:.0f} s for {jobs} jobs"
+                built.touch()
+    return SimpleNamespace(project=project, results=project / "results" / "smoke")
 
 
 @pytest.fixture(scope="session")

@@ -369,9 +369,9 @@ class LazyOptimizer:
     def step(self) -> None:
         self.optimizer.step()
 
-    def state_dict(self) -> dict:
+    def state_dict(self) -> dict:  # references, as torch's (AgentBase.state_dict copies)
         unbuilt = self._optimizer is None and self._state is not None
-        return copy.deepcopy(self._state) if unbuilt else self.optimizer.state_dict()
+        return self._state if unbuilt else self.optimizer.state_dict()
 
     def load_state_dict(self, state: dict) -> None:
         if self._optimizer is None:
