@@ -43,6 +43,7 @@ from hypember import agents  # noqa: E402
 from hypember import config as hc  # noqa: E402
 from hypember import cube  # noqa: E402
 from hypember.agents import select  # noqa: E402
+from hypember.agents.common import native_bf16  # noqa: E402
 from hypember.agents.sunrise import squashed_gaussian  # noqa: E402
 from hypember.nets import HyperNet, PolyL0Actor  # noqa: E402
 
@@ -376,8 +377,10 @@ def main(argv=None) -> int:
     print(f"torch {torch.__version__}; GEMM 1024^3 float32 {g1:.0f} GFLOP/s (1 thread), {g2:.0f} "
           f"(2 threads); bfloat16 {gb[1]:.0f} (1 thread), {gb[2]:.0f} (2 threads)")
     if units == "none":
-        print("no bf16 matrix units: bf16 runs on vector units here, and the matrix-unit goals are "
-              "not measured by this run")
+        vector = ("natively (AVX512-BF16 dot products)" if cube.cpu_bf16_vector()
+                  else "in oneDNN's AVX512 kernels" if native_bf16() else "emulated (slow)")
+        print(f"no bf16 matrix units: bf16 runs on vector units here, {vector}, and the matrix-unit "
+              "goals are not measured by this run")
     print(f"agents run with {args.threads} thread(s), batch {args.batch}, clock {args.clock}; "
           f"GEMM fractions are of {gemm:.0f} (fp32) and {gemm_bf16:.0f} (bf16) GFLOP/s\n")
     torch.set_num_threads(args.threads)

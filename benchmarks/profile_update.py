@@ -6,7 +6,11 @@ For the ensembles at the quick and paper sizes, in fp32 and bf16, one thread, ba
 dimensions (the shapes of bench_agents.py): the self CPU time of the profiled updates split into
 matrix products (bmm, baddbmm, mm, addmm), dtype casts and copies (copy_, _to_copy), the optimiser
 steps and soft updates (fused Adam, lerp), and the remaining elementwise and reduction operators.
-Writes a markdown table (default benchmarks/results/profile_update.md).
+Beside the split: the matrix products' own rate (their FLOPs over their self time, against a
+1024^3 GEMM timed in the same run) and the Amdahl bound on any faster implementation of the same
+update, profiled time over the matrix products' time: the speed-up if everything else cost
+nothing and the products ran as they do (they run near the GEMM rate, so they cannot run much
+faster in that precision). Writes a markdown table (default benchmarks/results/profile_update.md).
 """
 from __future__ import annotations
 
@@ -22,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_agents import ACT_DIM, OBS_DIM, make_batch  # noqa: E402
+from bench_agents import ACT_DIM, OBS_DIM, gemm_gflops, make_batch  # noqa: E402
 
 from hypember import agents, cube  # noqa: E402
 from hypember import config as hc  # noqa: E402
@@ -42,7 +46,8 @@ def kind_of(op: str) -> str:
     return "elementwise and other"
 
 
-def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, float]:
+def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, float, float]:
+    """(share of the profiled time per kind, seconds per update, matrix products' GFLOP/s)."""
     import gymnasium as gym
     import numpy as np
 
@@ -54,36 +59,47 @@ def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, fl
     batch = make_batch(256)
     for _ in range(4):
         agent.update(batch)
-    with profile(activities=[ProfilerActivity.CPU]) as prof:
+    with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
         for _ in range(updates):
             agent.update(batch)
-    seconds = defaultdict(float)
+    seconds, flops = defaultdict(float), 0.0
     for event in prof.key_averages():
         if event.key.startswith("aten::"):
             seconds[kind_of(event.key)] += event.self_cpu_time_total / 1e6
+            if kind_of(event.key) == "matrix products":
+                flops += event.flops
     total = sum(seconds.values())
-    return {k: v / total for k, v in seconds.items()}, total / updates
+    rate = flops / seconds["matrix products"] / 1e9
+    return {k: v / total for k, v in seconds.items()}, total / updates, rate
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--agents", default="sunrise,hypember")
+    ap.add_argument("--scales", default="quick,paper")
     ap.add_argument("--updates", type=int, default=8)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/profile_update.md")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     kinds = [*KINDS, "elementwise and other"]
+    peak = {"fp32": gemm_gflops(1), "bf16": gemm_gflops(1, torch.bfloat16)}
+    command = " ".join(["python benchmarks/profile_update.py", *(argv if argv is not None else sys.argv[1:])])
     lines = [f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
              f"{torch.backends.cpu.get_cpu_capability()}, bf16 matrix units: {cube.cpu_matrix_units()}; "
-             f"one thread, batch 256; `python benchmarks/profile_update.py`.", "",
-             "| scale | agent | precision | ms / update (profiled ops) | " + " | ".join(kinds) + " |",
-             "|---" * (4 + len(kinds)) + "|"]
-    for scale in ("quick", "paper"):
+             f"one thread, batch 256; 1024^3 GEMM {peak['fp32']:.0f} GFLOP/s fp32, {peak['bf16']:.0f} "
+             f"bf16; `{command}`.", "",
+             "| scale | agent | precision | ms / update (profiled ops) | " + " | ".join(kinds)
+             + " | matrix products' GFLOP/s (of the GEMM rate) | bound: time / matrix products' time |",
+             "|---" * (6 + len(kinds)) + "|"]
+    for scale in args.scales.split(","):
         for name in args.agents.split(","):
             for precision in ("fp32", "bf16"):
-                shares, per = split(scale, name, precision, args.updates if scale == "quick" else 2)
+                shares, per, rate = split(scale, name, precision,
+                                          args.updates if scale == "quick" else 2)
                 lines.append(f"| {scale} | {name} | {precision} | {per * 1e3:.0f} | "
-                             + " | ".join(f"{shares.get(k, 0.0):.0%}" for k in kinds) + " |")
+                             + " | ".join(f"{shares.get(k, 0.0):.0%}" for k in kinds)
+                             + f" | {rate:.0f} ({rate / peak[precision]:.2f}) "
+                               f"| {1 / shares['matrix products']:.2f}x |")
                 print(lines[-1], flush=True)
     args.out.write_text("\n".join(lines) + "\n")
     return 0

@@ -87,15 +87,25 @@ def cpu_model() -> str:
 
 
 @functools.cache
+@functools.cache
+def _cpu_flags() -> frozenset:
+    try:
+        return frozenset(Path("/proc/cpuinfo").read_text().split())
+    except OSError:
+        return frozenset()
+
+
 def cpu_matrix_units() -> str:
     """The CPU's bf16 matrix units as /proc/cpuinfo names them ("amx_bf16"), else "none"."""
-    try:
-        flags = set(Path("/proc/cpuinfo").read_text().split())
-    except OSError:
-        flags = set()
-    if "amx_bf16" in flags or torch.cpu._is_amx_tile_supported():
+    if "amx_bf16" in _cpu_flags() or torch.cpu._is_amx_tile_supported():
         return "amx_bf16"
     return "none"
+
+
+def cpu_bf16_vector() -> bool:
+    """Whether the CPU has bf16 dot-product vector instructions (AVX512-BF16), which oneDNN uses
+    where there are no matrix units."""
+    return "avx512_bf16" in _cpu_flags()
 
 
 @functools.cache
