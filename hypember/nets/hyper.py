@@ -46,7 +46,7 @@ class ResidualBlock(nn.Module):
         self.fc2 = EnsembleLinear(n, width, width, generator=generator, bound=_trunk_bound(width))
 
     def forward(self, x, idx=None):
-        return x + self.fc2(torch.relu(self.fc1(torch.relu(x), idx)), idx)
+        return x + self.fc2(torch.relu_(self.fc1(torch.relu(x), idx)), idx)  # x itself is kept
 
 
 class HyperNet(nn.Module):
@@ -82,7 +82,7 @@ class HyperNet(nn.Module):
         for stage in self.trunk:
             x = stage[0](x, idx)
             if len(stage) == 1:  # blocks: 0 (see the module docstring)
-                x = torch.relu(x)
+                x = torch.relu_(x)  # in place, as EnsembleMLP
             for block in stage[1:]:
                 x = block(x, idx)
         return x
@@ -112,7 +112,7 @@ class HyperNet(nn.Module):
                                w.reshape(n * bsz, o, k).transpose(1, 2)).view(n, bsz, kk, o)
             x = s.unsqueeze(2) * wx + b.unsqueeze(2)
             if i < last:
-                x = torch.relu(x)
+                x = torch.relu_(x)
         return x
 
 

@@ -75,7 +75,7 @@ class EnsembleMLP(nn.Module):
         for i, layer in enumerate(self.layers):
             x = layer(x, idx)
             if i < last:
-                x = torch.relu(x)
+                x = torch.relu_(x)  # in place: the output is fresh; its backward needs only inputs
         return x
 
 
