@@ -10,7 +10,10 @@ time (`hypember.evaluate.rollout`, one env, one observation per act). The one-at
 timed on `--sample` episodes spread over the levels and selections and scaled to the job's
 levels x selections x episodes. At level 0 both runs have no noise and the same pinned episodes,
 so their returns are compared too (equal up to the float rounding of batched matrix products,
-which chaotic KS amplifies). Writes benchmarks/results/bench_sweep.md.
+which chaotic KS amplifies). The bound: the same batched sweep run by the `zero` reference
+controller (the environments alone, the same episodes, levels and batch), against which no
+faster policy can make the batched job cheaper; one at a time over it is the most batching can
+gain. Writes benchmarks/results/bench_sweep.md.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ import torch
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hypember import agents, cube, evaluate  # noqa: E402
+from hypember import agents, controllers, cube, evaluate  # noqa: E402
 from hypember import config as hc  # noqa: E402
 from hypember.envs import vec_class  # noqa: E402
 from hypember.envs.perturb import scenario_levels  # noqa: E402
@@ -61,6 +64,12 @@ def measure(config, env_name, algo, sample):
                         selections=selections, episodes=episodes, seed=job["eval_seed"],
                         pinned=pinned)
     batched = time.process_time() - started
+    zero = controllers.make("zero", env_name, env.action_space)
+    started = time.process_time()
+    evaluate.sweep(zero, env_name, job["env_kwargs"], scenario=SCENARIO, levels=levels,
+                   selections=["mean"] * len(selections), episodes=episodes, seed=job["eval_seed"],
+                   pinned=pinned)
+    env_only = time.process_time() - started
     rng = np.random.default_rng(0)
     cells = [(i % len(levels), selections[rng.integers(len(selections))], int(rng.integers(episodes)))
              for i in range(sample)]
@@ -70,6 +79,7 @@ def measure(config, env_name, algo, sample):
     batched_return = float(ds["return"].isel(level=0, episode=0).sel(selection=selections[0]))
     return {"env": env_name, "algo": algo, "episodes": total, "batched_s": batched,
             "one_at_a_time_s": per_episode * total, "speedup": per_episode * total / batched,
+            "env_only_s": env_only, "bound": per_episode * total / env_only,
             "level0_return": (batched_return, returns[0])}
 
 
@@ -87,12 +97,14 @@ def main(argv=None) -> int:
              f"thread, {cube.cpu_model()}; one at a time: {args.sample} episodes timed, scaled to "
              f"the job).", "",
              "| env | agent | episodes (levels x selections x episodes) | batched s | one at a time s "
-             "| speed-up | level-0 return, batched / one at a time |", "|---" * 7 + "|"]
+             "| speed-up | batched, zero action s | bound | level-0 return, batched / one at a time |",
+             "|---" * 9 + "|"]
     for env_name in config["envs"]:
         for algo in args.agents.split(","):
             r = measure(config, env_name, algo, args.sample)
             lines.append(f"| {env_name} | {algo} | {r['episodes']} | {r['batched_s']:.1f} | "
                          f"{r['one_at_a_time_s']:.0f} | {r['speedup']:.0f}x | "
+                         f"{r['env_only_s']:.1f} | {r['bound']:.0f}x | "
                          f"{r['level0_return'][0]:.2f} / {r['level0_return'][1]:.2f} |")
             print(lines[-1], flush=True)
     args.out.write_text("\n".join(lines) + "\n")
