@@ -151,7 +151,7 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
             done_updates += updates_per_episode
         row = {"episode": episode, "return": ret, "length": length, "terminated": float(terminated),
                "updates": done_updates, "wall_time": time.perf_counter() - t0,
-               **{k: _episode_mean(v) for k, v in losses.items()}}
+               **_episode_means(losses)}
         rows.append(row)
         last = episode + 1 == episodes
         if evaluator is not None and ((episode + 1) % eval_every == 0 or last):
@@ -171,11 +171,17 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
     return log.merge(_evals_dataset(evals, evaluator.selections)) if evaluator is not None else log
 
 
-def _episode_mean(values) -> float:
-    """Mean of an episode's update losses (0-dim tensors or floats), fetched in one host sync."""
-    if not values:
-        return np.nan
-    return float(torch.stack([torch.as_tensor(v, dtype=torch.float32) for v in values]).mean())
+def _episode_means(losses: dict) -> dict:
+    """Every loss's mean over the episode's updates (NaN where it had none): averaged on the
+    agent's device and fetched in one transfer, the episode's only host synchronisation of the
+    update loop (on a GPU, an update never waits for the host)."""
+    out = dict.fromkeys(losses, np.nan)
+    seen = [k for k, values in losses.items() if values]
+    if seen:
+        means = torch.stack([torch.stack([torch.as_tensor(v, dtype=torch.float32) for v in losses[k]])
+                             .mean() for k in seen])
+        out.update(zip(seen, means.tolist()))
+    return out
 
 
 def _evals_dataset(evals, selections) -> xr.Dataset:

@@ -70,6 +70,28 @@ def test_log_schema(capsys):
     assert [line.split()[1] for line in lines] == ["2/5", "4/5", "5/5"] and "mean10" in lines[0]
 
 
+@pytest.mark.parametrize("algo", ["td3", "sunrise"])
+def test_the_update_loop_fetches_its_losses_once_per_episode(algo, monkeypatch):
+    """Losses stay on the agent's device through an episode's updates and come to the host in one
+    transfer per episode (acting fetches its actions, as it must; that is not counted)."""
+    fetches = []
+
+    def counted(attr):
+        real = getattr(torch.Tensor, attr)
+
+        def fetch(tensor, *args, **kwargs):
+            fetches.append(attr)
+            return real(tensor, *args, **kwargs)
+        return fetch
+
+    for attr in ("item", "__float__", "tolist"):
+        monkeypatch.setattr(torch.Tensor, attr, counted(attr))
+    log = train.run(*build(algo), **RUN, progress=False)
+    monkeypatch.undo()
+    assert fetches == ["tolist"] * RUN["episodes"]
+    assert np.isfinite(log.critic_loss).all() and np.isfinite(log.actor_loss).all()
+
+
 def test_no_update_before_the_replay_holds_a_batch():
     log = train.run(*build(), **{**RUN, "batch_size": 40}, progress=False)  # 25 steps per episode
     assert np.isnan(log.critic_loss[0]) and np.isfinite(log.critic_loss[1:]).all()
