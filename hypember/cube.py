@@ -87,7 +87,6 @@ def cpu_model() -> str:
 
 
 @functools.cache
-@functools.cache
 def _cpu_flags() -> frozenset:
     try:
         return frozenset(Path("/proc/cpuinfo").read_text().split())
@@ -95,6 +94,7 @@ def _cpu_flags() -> frozenset:
         return frozenset()
 
 
+@functools.cache
 def cpu_matrix_units() -> str:
     """The CPU's bf16 matrix units as /proc/cpuinfo names them ("amx_bf16"), else "none"."""
     if "amx_bf16" in _cpu_flags() or torch.cpu._is_amx_tile_supported():
