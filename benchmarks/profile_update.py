@@ -46,16 +46,21 @@ def kind_of(op: str) -> str:
     return "elementwise and other"
 
 
-def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, float, float]:
-    """(share of the profiled time per kind, seconds per update, matrix products' GFLOP/s)."""
+def make_agent(scale: str, name: str, precision: str):
+    """Agent `name` with the scale's hyperparameters on the CPU, one thread, KS dimensions."""
     import gymnasium as gym
     import numpy as np
 
     config = hc.load(ROOT / "config.yaml", scale=scale)
     hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": 1,
           "precision": precision}
-    agent = agents.make(name, gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32),
-                        gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32), **hp)
+    return agents.make(name, gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32),
+                       gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32), **hp)
+
+
+def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, float, float]:
+    """(share of the profiled time per kind, seconds per update, matrix products' GFLOP/s)."""
+    agent = make_agent(scale, name, precision)
     batch = make_batch(256)
     for _ in range(4):
         agent.update(batch)
