@@ -75,13 +75,11 @@ def best_seconds(fn, reps: int) -> float:
     return (time.process_time() - started) / reps
 
 
-def bound(scale: str, name: str, precision: str, rounds: int, reps: int) -> dict:
-    agent = make_agent(scale, name, precision)
-    batch = make_batch(256)
-    for _ in range(4):
-        agent.update(batch)
-    # an update with the actor step (policy_delay) and the soft update (target_delay): record a
-    # cycle of updates long enough for both, and time the same cycle
+def measure(agent, batch, rounds: int = 5, reps: int = 4) -> dict:
+    """Time `agent`'s updates on `batch` and its matrix products alone (see the module's doc):
+    ms per update, products' ms per update, products per update, their GFLOP/s and the bound."""
+    # record a cycle of updates long enough for the actor step (policy_delay) and the soft update
+    # (target_delay), and time whole cycles: every timed cycle holds the same kinds of update
     cycle = math.lcm(agent.hparams["policy_delay"], agent.hparams.get("target_delay") or 1)
     rec = RecordProducts()
     with rec:
@@ -93,7 +91,7 @@ def bound(scale: str, name: str, precision: str, rounds: int, reps: int) -> dict
             agent.update(batch)
     recorded = sum(flops(f, a) for f, a, _ in calls)
     if recorded != counter.get_total_flops():
-        raise RuntimeError(f"{name} {scale} {precision}: the recorded products make {recorded} FLOPs, "
+        raise RuntimeError(f"{agent.name}: the recorded products make {recorded} FLOPs, "
                            f"torch's FlopCounterMode counts {counter.get_total_flops()}")
     update_s, products_s = math.inf, math.inf
     for _ in range(rounds):  # interleaved, so a drifting machine moves both alike
@@ -102,6 +100,14 @@ def bound(scale: str, name: str, precision: str, rounds: int, reps: int) -> dict
     return {"update_ms": update_s / cycle * 1e3, "products_ms": products_s / cycle * 1e3,
             "calls": len(calls) / cycle, "gflops": recorded / products_s / 1e9,
             "bound": update_s / products_s}
+
+
+def bound(scale: str, name: str, precision: str, rounds: int, reps: int) -> dict:
+    agent = make_agent(scale, name, precision)
+    batch = make_batch(256)
+    for _ in range(4):
+        agent.update(batch)
+    return measure(agent, batch, rounds, reps)
 
 
 def main(argv=None) -> int:
