@@ -75,24 +75,29 @@ def best_seconds(fn, reps: int) -> float:
     return (time.process_time() - started) / reps
 
 
-def measure(agent, batch, rounds: int = 5, reps: int = 4) -> dict:
-    """Time `agent`'s updates on `batch` and its matrix products alone (see the module's doc):
-    ms per update, products' ms per update, products per update, their GFLOP/s and the bound."""
-    # record a cycle of updates long enough for the actor step (policy_delay) and the soft update
-    # (target_delay), and time whole cycles: every timed cycle holds the same kinds of update
+def record_cycle(agent, batch) -> tuple[list, int, int]:
+    """(the products of one update cycle, its updates, their FLOPs): a cycle long enough for the
+    actor step (policy_delay) and the soft update (target_delay), so that every cycle holds the
+    same kinds of update. Raises if the FLOPs differ from FlopCounterMode's over the next cycle."""
     cycle = math.lcm(agent.hparams["policy_delay"], agent.hparams.get("target_delay") or 1)
     rec = RecordProducts()
     with rec:
         for _ in range(cycle):
             agent.update(batch)
-    calls = rec.calls
-    with FlopCounterMode(display=False) as counter:  # the same cycle again: every product recorded?
+    with FlopCounterMode(display=False) as counter:
         for _ in range(cycle):
             agent.update(batch)
-    recorded = sum(flops(f, a) for f, a, _ in calls)
+    recorded = sum(flops(f, a) for f, a, _ in rec.calls)
     if recorded != counter.get_total_flops():
         raise RuntimeError(f"{agent.name}: the recorded products make {recorded} FLOPs, "
                            f"torch's FlopCounterMode counts {counter.get_total_flops()}")
+    return rec.calls, cycle, recorded
+
+
+def measure(agent, batch, rounds: int = 5, reps: int = 4) -> dict:
+    """Time `agent`'s updates on `batch` and its matrix products alone (see the module's doc):
+    ms per update, products' ms per update, products per update, their GFLOP/s and the bound."""
+    calls, cycle, recorded = record_cycle(agent, batch)
     update_s, products_s = math.inf, math.inf
     for _ in range(rounds):  # interleaved, so a drifting machine moves both alike
         update_s = min(update_s, best_seconds(lambda: [agent.update(batch) for _ in range(cycle)], reps))
