@@ -10,7 +10,9 @@ Beside the split: the matrix products' own rate (their FLOPs over their self tim
 1024^3 GEMM timed in the same run) and the Amdahl bound on any faster implementation of the same
 update, profiled time over the matrix products' time: the speed-up if everything else cost
 nothing and the products ran as they do (they run near the GEMM rate, so they cannot run much
-faster in that precision). Writes a markdown table (default benchmarks/results/profile_update.md).
+faster in that precision). The profiler's fixed cost per operator inflates the many small ones,
+so that bound errs high: benchmarks/gemm_bound.py measures it unprofiled. Writes a markdown table
+(default benchmarks/results/profile_update.md).
 """
 from __future__ import annotations
 
