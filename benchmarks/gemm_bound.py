@@ -32,9 +32,9 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_agents import gemm_gflops, make_batch  # noqa: E402
-from profile_update import make_agent  # noqa: E402
+from profile_update import header, make_agent  # noqa: E402
 
-from hypember import agents, cube  # noqa: E402
+from hypember import agents  # noqa: E402
 
 aten = torch.ops.aten
 PRODUCTS = (aten.mm, aten.bmm, aten.addmm, aten.baddbmm)
@@ -125,13 +125,8 @@ def main(argv=None) -> int:
                     "size (1 at paper size, whose updates take up to seconds)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/gemm_bound.md")
     args = ap.parse_args(argv)
-    torch.set_num_threads(1)
-    peak = {"fp32": gemm_gflops(1), "bf16": gemm_gflops(1, torch.bfloat16)}
-    command = " ".join(["python benchmarks/gemm_bound.py", *(argv if argv is not None else sys.argv[1:])])
-    lines = [f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
-             f"{torch.backends.cpu.get_cpu_capability()}, bf16 matrix units: {cube.cpu_matrix_units()}; "
-             f"one thread, batch 256; 1024^3 GEMM {peak['fp32']:.0f} GFLOP/s fp32, {peak['bf16']:.0f} "
-             f"bf16 at the start; `{command}`.", "",
+    peak, machine = header("gemm_bound.py", argv)
+    lines = [machine, "",
              "| scale | agent | precision | ms / update | its matrix products alone, ms (calls) "
              "| products' share | their GFLOP/s (of the GEMM rate) | bound: update / products "
              "| bf16's bound over fp32: fp32 update / bf16 products |",

@@ -80,6 +80,18 @@ def split(scale: str, name: str, precision: str, updates: int) -> tuple[dict, fl
     return {k: v / total for k, v in seconds.items()}, total / updates, rate
 
 
+def header(script: str, argv) -> tuple[dict, str]:
+    """One thread for torch; the 1024^3 GEMM rates {precision: GFLOP/s} and a results file's
+    first line: the machine, torch, the rates and the command that wrote it."""
+    torch.set_num_threads(1)
+    peak = {"fp32": gemm_gflops(1), "bf16": gemm_gflops(1, torch.bfloat16)}
+    command = " ".join([f"python benchmarks/{script}", *(argv if argv is not None else sys.argv[1:])])
+    return peak, (f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
+                  f"{torch.backends.cpu.get_cpu_capability()}, bf16 matrix units: "
+                  f"{cube.cpu_matrix_units()}; one thread, batch 256; 1024^3 GEMM {peak['fp32']:.0f} "
+                  f"GFLOP/s fp32, {peak['bf16']:.0f} bf16 at the start; `{command}`.")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--agents", default="sunrise,hypember")
@@ -87,14 +99,9 @@ def main(argv=None) -> int:
     ap.add_argument("--updates", type=int, default=8)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/profile_update.md")
     args = ap.parse_args(argv)
-    torch.set_num_threads(1)
     kinds = [*KINDS, "elementwise and other"]
-    peak = {"fp32": gemm_gflops(1), "bf16": gemm_gflops(1, torch.bfloat16)}
-    command = " ".join(["python benchmarks/profile_update.py", *(argv if argv is not None else sys.argv[1:])])
-    lines = [f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
-             f"{torch.backends.cpu.get_cpu_capability()}, bf16 matrix units: {cube.cpu_matrix_units()}; "
-             f"one thread, batch 256; 1024^3 GEMM {peak['fp32']:.0f} GFLOP/s fp32, {peak['bf16']:.0f} "
-             f"bf16; `{command}`.", "",
+    peak, machine = header("profile_update.py", argv)
+    lines = [machine, "",
              "| scale | agent | precision | ms / update (profiled ops) | " + " | ".join(kinds)
              + " | matrix products' GFLOP/s (of the GEMM rate) | bound: time / matrix products' time |",
              "|---" * (6 + len(kinds)) + "|"]
