@@ -7,8 +7,8 @@ prints per agent and environment the seconds of one episode after the job's warm
 time of the run's own per-episode log: run it on an otherwise idle machine), and the projected
 CPU hours of the scale's whole training stage (episodes x seeds). Beside them the updates' share
 of an episode, and with --bound the episode and the stage if every update cost only its matrix
-products (benchmarks/gemm_bound.py, on a batch of the run's own replay): the least time any
-faster update, of the same networks and FLOPs, could bring training to.
+products (benchmarks/gemm_bound.py, on a batch of the run's own replay): less time than any
+faster update of the same networks and products could bring training to.
 """
 import argparse
 import contextlib

@@ -10,9 +10,11 @@ very operands (same shapes, strides and dtypes); then, in one process and interl
 round, the whole update and the replay of its products alone are timed (CPU time, one thread,
 best round of each). The bound, update time over products time, is the speed-up of an update
 whose every other operator (elementwise work, casts, reductions, autograd, the optimiser) cost
-nothing while the products ran as they do; the products' own rate is printed beside it, against
-a 1024^3 GEMM timed in the same run. For bf16, beside its own bound, the most bf16 could gain over
-fp32: the fp32 update's time over the bf16 products' time. Batch 256, KS dimensions, the scale's networks (as
+nothing while the products ran as they do. Products that the networks compute elementwise (a
+critic's one-column output layer, a generated layer's per-sample matrix-vector products) count as
+other work, so the bound is, if anything, too high. Beside it: the products' own rate, against a
+1024^3 GEMM timed in the same run, and for bf16 the most it could gain over fp32 (the fp32
+update's time over the bf16 products' time). Batch 256, KS dimensions, the scale's networks (as
 bench_agents.py). Writes a markdown table (default benchmarks/results/gemm_bound.md).
 """
 from __future__ import annotations
@@ -43,7 +45,7 @@ PRODUCTS = (aten.mm, aten.bmm, aten.addmm, aten.baddbmm)
 class RecordProducts(TorchDispatchMode):
     """Keeps (op, args, kwargs) of every matrix product dispatched while active. The operands are
     the update's own tensors, held by reference (the script checks their FLOPs against torch's
-    FlopCounterMode over the same updates): later in-place updates change their values, not
+    FlopCounterMode over the next cycle): later in-place updates change their values, not
     their layout, and the time of a product does not depend on its values."""
 
     def __init__(self):
