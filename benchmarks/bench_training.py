@@ -34,13 +34,13 @@ def seconds_per_episode(config, env_name, algo, episodes, bound=False):
     job = hc.train_job(config, env_name, algo, seed=0)
     env = gym.make(vec_class(env_name).gym_id, **job["env_kwargs"])
     agent = agents.make(algo, env.observation_space, env.action_space, **job["agent"])
-    update, spent = agent.update, []
+    update, spent, last = agent.update, [], {}
 
     def timed_update(batch):
         t0 = time.perf_counter()
         out = update(batch)
         spent.append(time.perf_counter() - t0)
-        timed_update.batch = batch
+        last["batch"] = batch
         return out
 
     agent.update = timed_update
@@ -56,7 +56,7 @@ def seconds_per_episode(config, env_name, algo, episodes, bound=False):
         return total, updates, None
     import gemm_bound
 
-    r = gemm_bound.measure(agent, timed_update.batch)
+    r = gemm_bound.measure(agent, last["batch"])
     return total, updates, total - updates * (1 - 1 / r["bound"])
 
 

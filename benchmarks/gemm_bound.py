@@ -70,7 +70,7 @@ def replay(calls) -> None:
         func(*args, **kwargs)
 
 
-def best_seconds(fn, reps: int) -> float:
+def seconds_per_call(fn, reps: int) -> float:
     started = time.process_time()
     for _ in range(reps):
         fn()
@@ -102,8 +102,8 @@ def measure(agent, batch, rounds: int = 5, reps: int = 4) -> dict:
     calls, cycle, recorded = record_cycle(agent, batch)
     update_s, products_s = math.inf, math.inf
     for _ in range(rounds):  # interleaved, so a drifting machine moves both alike
-        update_s = min(update_s, best_seconds(lambda: [agent.update(batch) for _ in range(cycle)], reps))
-        products_s = min(products_s, best_seconds(lambda: replay(calls), reps))
+        update_s = min(update_s, seconds_per_call(lambda: [agent.update(batch) for _ in range(cycle)], reps))
+        products_s = min(products_s, seconds_per_call(lambda: replay(calls), reps))
     return {"update_ms": update_s / cycle * 1e3, "products_ms": products_s / cycle * 1e3,
             "calls": len(calls) / cycle, "gflops": recorded / products_s / 1e9,
             "bound": update_s / products_s}
