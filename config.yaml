@@ -93,6 +93,7 @@ algorithms:
     critic_loss: huber
     actor_lr: 1.0e-6
     critic_lr: 5.0e-5
+    obs_squash: null    # a scale may set it per environment ({gyre: 3.0}): the hypernetworks' inputs
     explore_noise: 0.1
     target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
     noise_clip: 0.0
@@ -133,6 +134,7 @@ algorithms:
     critic_loss: huber
     actor_lr: 1.0e-6
     critic_lr: 5.0e-6
+    obs_squash: null    # a scale may set it per environment ({gyre: 3.0}): the hypernetworks' inputs
     alpha_lr: 1.0e-4
     init_alpha: 0.1
     log_std_bounds: [-10.0, 2.0]
@@ -209,17 +211,22 @@ scales:
                actor_lr: 1.0e-4, critic_lr: 3.0e-4, explore_noise: 0.3}
     robustness: {episodes: 10}
   long:
-    # An evening on 2 cores (issue 13): the quick scale with 3x its training episodes and the
-    # paper's ensembles of 5. KS's best agents beat classical control at this budget; the gyre's
-    # reach 4.6x (REPRODUCTION.md, The long scale; 2x took about 8x quick's budget in
-    # benchmarks/results/study_budget_gyre_92k*.md). About 3.5 h (its jobs' CPU time).
+    # The reproduction (issue 31): the paper's 5 seeds, 5 ensemble members and 20 sweep episodes;
+    # quick's episodes x3 on KS and, on the gyre, the budget at which the agents' studies became
+    # competent (925 episodes: 5 warm-up + 920 x 100 updates, benchmarks/results/
+    # study_budget_gyre_92k*.md). There the hypernetwork critics diverge after escapes from the
+    # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in the
+    # runs known to diverge (docs/studies.md). About 13 h on 2 cores: run in parts (docs/pipeline.md).
     base: quick
     training:
-      episodes: {ks: 600, gyre: 360}
-      eval_every: {ks: 75, gyre: 60}
+      seeds: [0, 1, 2, 3, 4]
+      episodes: {ks: 600, gyre: 925}
+      eval_every: {ks: 75, gyre: 154}
     algorithms:
       sunrise: {ensemble_size: 5}
-      hypember: {ensemble_size: 5}
+      hypember: {ensemble_size: 5, obs_squash: {gyre: 3.0}}
+      hyperl: {obs_squash: {gyre: 3.0}}
+    robustness: {episodes: 20}
   smoke:
     envs:
       ks: {kwargs: {max_steps: 60, burn_in: 20.0}, eval_kwargs: {max_steps: 60}}

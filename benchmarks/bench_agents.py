@@ -395,7 +395,7 @@ def main(argv=None) -> int:
     for scale in scales:
         config = hc.apply_scale(cfg, scale)
         for name in names:
-            hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": args.threads}
+            hp = {**hc.agent_hparams(config, name, seed=0, env="ks"), "device": "cpu", "threads": args.threads}
 
             def fresh(precision, compile=False):
                 return agents.make(name, obs_space, act_space,

@@ -55,7 +55,7 @@ def measure(config, env_name, algo, sample):
     job = hc.sweep_job(config, env_name, algo, 0, SCENARIO)
     env = gym.make(vec_class(env_name).gym_id, **job["env_kwargs"])
     agent = agents.make(algo, env.observation_space, env.action_space,
-                        **hc.agent_hparams(config, algo, seed=0))
+                        **hc.agent_hparams(config, algo, seed=0, env=env_name))
     levels, selections, episodes = job["levels"], job["selections"], job["episodes"]
     pinned = evaluate.episode_options(env_name, job["env_kwargs"], episodes=episodes,
                                       seed=job["eval_seed"])

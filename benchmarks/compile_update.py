@@ -105,7 +105,7 @@ def main(argv=None) -> int:
     print(f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
           f"{torch.backends.cpu.get_cpu_capability()}; quick sizes, one thread, batch 256, CPU time")
     for name in args.agents.split(","):
-        hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": 1}
+        hp = {**hc.agent_hparams(config, name, seed=0, env="ks"), "device": "cpu", "threads": 1}
         eager, whole = agents.make(name, *spaces, **hp), agents.make(name, *spaces, **hp)
         update = compiled_update(whole)
         t = time.perf_counter()

@@ -54,7 +54,7 @@ def make_agent(scale: str, name: str, precision: str):
     import numpy as np
 
     config = hc.load(ROOT / "config.yaml", scale=scale)
-    hp = {**hc.agent_hparams(config, name, seed=0), "device": "cpu", "threads": 1,
+    hp = {**hc.agent_hparams(config, name, seed=0, env="ks"), "device": "cpu", "threads": 1,
           "precision": precision}
     return agents.make(name, gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32),
                        gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32), **hp)

@@ -75,6 +75,12 @@ def _consistency_errors(config: dict):
         unknown = sorted(set(per) - envs)
         if unknown:
             yield f"config key '{key}': unknown environment(s) {unknown} (envs has {sorted(envs)})"
+    for where, block in [("agent_defaults", config["agent_defaults"]),
+                         *((f"algorithms.{a}", b) for a, b in config["algorithms"].items())]:
+        for key in PER_ENV_HPARAMS:
+            unknown = sorted(set(block.get(key) or {}) - envs) if isinstance(block.get(key), dict) else []
+            if unknown:
+                yield f"config key '{where}.{key}': unknown environment(s) {unknown} (envs has {sorted(envs)})"
     if any(set(config[section][key]) != envs for section, key in per_env):
         return  # the checks below index the per-environment maps
     for env, case in config["cases"].items():
@@ -182,10 +188,18 @@ def headline_selection(config: dict, algo: str) -> str:
     return sel.ua(config["robustness"]["headline_lambda"])
 
 
-def agent_hparams(config: dict, algo: str, seed: int) -> dict:
-    """Everything `hypember.agents.make` needs: shared defaults, the algorithm, the runtime."""
-    return {**config["agent_defaults"], **config["algorithms"][algo], **config["runtime"],
-            "seed": seed}
+# Hyperparameters that may be one value or a map from environment to value (an environment the
+# map does not name gets null: the paper's raw observation).
+PER_ENV_HPARAMS = ("obs_squash",)
+
+
+def agent_hparams(config: dict, algo: str, seed: int, env: str) -> dict:
+    """Everything `hypember.agents.make` needs on `env`: shared defaults, the algorithm, the runtime."""
+    hp = {**config["agent_defaults"], **config["algorithms"][algo], **config["runtime"], "seed": seed}
+    for key in PER_ENV_HPARAMS:
+        if isinstance(hp[key], dict):
+            hp[key] = hp[key].get(env)
+    return hp
 
 
 def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
@@ -197,7 +211,7 @@ def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
             **{k: config["training"][k][env] for k in per_env}, **training,
             "eval_env_kwargs": eval_env_kwargs(config, env),
             "eval_selections": training_selections(config, algo),
-            "agent": agent_hparams(config, algo, seed)}
+            "agent": agent_hparams(config, algo, seed, env)}
 
 
 def reference_eval_job(config: dict, env: str, name: str) -> dict:

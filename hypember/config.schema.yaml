@@ -33,7 +33,10 @@ $defs:
   precision: {enum: [fp32, bf16]}
   compile: {type: boolean}
   obs_squash:  # null: the networks see the raw observation; c > 0: c tanh(o / c), bounded by c
-    {type: [number, "null"], exclusiveMinimum: 0}
+    oneOf:
+      - {$ref: "#/$defs/obs_squash_value"}
+      - {type: object, propertyNames: {$ref: "#/$defs/name"}, additionalProperties: {$ref: "#/$defs/obs_squash_value"}}
+  obs_squash_value: {type: [number, "null"], exclusiveMinimum: 0}
   runtime_choices:  # the runtime keys an agent takes from config.yaml's runtime as they are
     type: object
     properties: {device: {$ref: "#/$defs/device"}, precision: {$ref: "#/$defs/precision"},

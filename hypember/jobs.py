@@ -7,6 +7,7 @@ returns it. A job of a reference controller (its slice has a `reference` entry) 
 """
 from __future__ import annotations
 
+import itertools
 import time
 from pathlib import Path
 
@@ -111,9 +112,9 @@ def preflight(config: dict) -> None:
     built with its training and its evaluation kwargs (all of its constructor arguments given),
     every fixed case's reset options are tried on its environment, and every reference controller
     is built for every environment."""
-    for algo in config["algorithms"]:
+    for algo, env in itertools.product(config["algorithms"], config["envs"]):
         try:
-            agents.validate_hparams(algo, hc.agent_hparams(config, algo, seed=0))
+            agents.validate_hparams(algo, hc.agent_hparams(config, algo, seed=0, env=env))
         except ValueError as err:
             raise hc.ConfigError(f"config key 'algorithms.{algo}': {err}") from err
     for name, env in config["envs"].items():

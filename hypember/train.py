@@ -19,7 +19,6 @@ import xarray as xr
 from tqdm import tqdm  # a text bar on a terminal; notebooks get log lines instead
 
 from hypember import agents
-from hypember import config as config_lib
 from hypember.replay import ReplayBuffer
 
 EPISODE_KEYS = ("return", "length", "terminated", "wall_time")
@@ -32,12 +31,6 @@ RESTART = "delete it to start the run over (in the pipeline: rerun rule train fo
 
 class CheckpointError(RuntimeError):
     """A checkpoint that cannot be used for this run; the message names the file."""
-
-
-def make_agent(name, config, env, *, seed):
-    """Agent `name` for `env`, hparams = agent_defaults | algorithms[name] | runtime | seed."""
-    return agents.make(name, env.observation_space, env.action_space,
-                       **config_lib.agent_hparams(config, name, seed))
 
 
 def _header(env, agent, **run_hparams):

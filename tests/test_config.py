@@ -52,6 +52,8 @@ def error_of(raw, change):
     (lambda c: c["training"]["eval_every"].update(ks=0), "training.eval_every.ks"),
     (lambda c: c["training"]["eval_every"].update(gyre=5001), "training.eval_every.gyre"),
     (lambda c: c["training"].update(eval_episodes=0), "training.eval_episodes"),
+    (lambda c: c["algorithms"]["hyperl"].update(obs_squash={"gyre": 0.0}), "algorithms.hyperl.obs_squash.gyre"),
+    (lambda c: c["algorithms"]["hyperl"].update(obs_squash={"osc": 3.0}), "algorithms.hyperl.obs_squash"),
     (lambda c: c["scales"]["smoke"]["training"].update(seedz=[1]) or c.update(scale="smoke"),
      "scales.smoke.training.seedz"),
     (lambda c: c["scales"]["smoke"]["robustness"].update(levels=[2.0]) or c.update(scale="smoke"),
@@ -156,7 +158,7 @@ def test_schema_and_agents_give_the_same_verdict_on_every_limit(raw, algo, path,
     except hc.ConfigError:
         schema_accepts = False
     try:
-        validate_hparams(algo, hc.agent_hparams(hc.resolve(bad, "paper", check_schema=False), algo, seed=0))
+        validate_hparams(algo, hc.agent_hparams(hc.resolve(bad, "paper", check_schema=False), algo, seed=0, env="ks"))
         agent_accepts = True
     except ValueError:
         agent_accepts = False
@@ -194,6 +196,16 @@ def test_jobs_carry_only_what_they_depend_on(raw):
     assert hc.sweep_job(changed, "ks", "td3", 0, "combined") != hc.sweep_job(config, "ks", "td3", 0, "combined")
     assert hc.case_job(changed, "ks", "hyperl") == hc.case_job(config, "ks", "hyperl")
     assert before["agent"]["seed"] == 0 and before["agent"]["threads"] == 1
+
+
+def test_a_per_environment_hyperparameter_reaches_only_that_environments_jobs(raw):
+    config = hc.resolve(raw, "smoke")
+    config["algorithms"]["hypember"]["obs_squash"] = {"gyre": 3.0}
+    assert hc.train_job(config, "gyre", "hypember", 0)["agent"]["obs_squash"] == 3.0
+    assert hc.train_job(config, "ks", "hypember", 0) == hc.train_job(hc.resolve(raw, "smoke"), "ks", "hypember", 0)
+    hp = hc.agent_hparams(config, "sunrise", seed=5, env="gyre")
+    assert hp["seed"] == 5 and hp["gamma"] == config["agent_defaults"]["gamma"]
+    assert hp["ensemble_size"] == config["algorithms"]["sunrise"]["ensemble_size"]
 
 
 def test_selections(raw):

@@ -62,7 +62,7 @@ def improvement(algo, episodes, seed, ks_kwargs):
     config = hc.load(scale="smoke")
     config["algorithms"][algo].update(SMALL[algo])
     env = gym.make("hypember/KS-v0", **ks_kwargs)
-    hp = {**hc.agent_hparams(config, algo, seed), **RUNTIME}
+    hp = {**hc.agent_hparams(config, algo, seed, "ks"), **RUNTIME}
     agent = agents.make(algo, env.observation_space, env.action_space, **hp)
     before = score(agent, ks_kwargs)
     train.run(env, agent, episodes=episodes, warmup_episodes=2, updates_per_episode=100, batch_size=128,

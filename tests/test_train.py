@@ -176,15 +176,6 @@ def test_corrupt_checkpoint_is_named(tmp_path):
         train.run(*build(), **RUN, checkpoint=ckpt, progress=False)
 
 
-def test_make_agent_merges_config():
-    env = gym.make("hypember/DoubleGyre-v0")
-    config = {**CONFIG, "runtime": {"device": "cpu", "precision": "fp32", "threads": 1}}
-    agent = train.make_agent("sunrise", config, env, seed=5)
-    assert agent.name == "sunrise" and agent.hparams["seed"] == 5
-    assert agent.hparams["gamma"] == CONFIG["agent_defaults"]["gamma"]
-    assert agent.hparams["ensemble_size"] == CONFIG["algorithms"]["sunrise"]["ensemble_size"]
-
-
 def test_save_and_load_agent(tmp_path):
     env, agent = build("sunrise", ensemble_size=2)
     train.run(env, agent, **{**RUN, "episodes": 3}, progress=False)
