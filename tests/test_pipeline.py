@@ -4,6 +4,7 @@ The smoke run writes results/smoke/ in the project (cases.ipynb's nbval defaults
 the figure notebooks' read the committed results/quick), so these tests run before the notebooks
 are validated (pytest's testpaths order: tests, notebooks).
 """
+import base64
 import copy
 import json
 import os
@@ -129,6 +130,85 @@ def test_smoke_pipeline_builds_every_cube_figure_and_table(smoke):
         assert (smoke / "tables" / name).stat().st_size > 0, name
     assert not list(smoke.rglob("*.tmp*")), "a temporary file was left behind"
     assert not list((smoke / "checkpoints").rglob("*.pt")), "finished runs must drop their checkpoints"
+
+
+def git(repo: Path, *args: str) -> str:
+    return subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True, text=True).stdout
+
+
+def snakemake_record(path: str) -> str:
+    """The name of Snakemake's metadata record of an output (.snakemake/metadata/<name>)."""
+    return base64.urlsafe_b64encode(path.encode()).decode()
+
+
+def commit_run(source: Path, repo: Path, keep) -> list[str]:
+    """Commit into `repo` the smoke results of `source` for which keep(path) holds, with their
+    Snakemake records, as a sitting that ends commits them: per-job results, not the models."""
+    done = []
+    for file in sorted((source / "results" / "smoke").rglob("*")):
+        path = file.relative_to(source).as_posix()
+        if file.is_file() and file.suffix != ".pt" and "/checkpoints/" not in path and keep(path):
+            for src, dest in ((file, repo / path),
+                              (source / ".snakemake" / "metadata" / snakemake_record(path),
+                               repo / ".snakemake" / "metadata" / snakemake_record(path))):
+                if src.exists() and src != dest:
+                    dest.parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copy2(src, dest)
+            done.append(path)
+    git(repo, "add", "--force", "--all")
+    git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "--quiet", "-m", "a sitting")
+    return done
+
+
+@pytest.mark.slow
+def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
+    """A sitting finished the KS half of the run and committed its per-job results and Snakemake's
+    records (not the models). On a fresh clone (every mtime new, in no order; no .snakemake but the
+    committed records) `snakemake` runs the gyre half and none of the KS jobs, and a clone of the
+    finished run has nothing to do; an edited config still reruns the jobs it touches."""
+    origin = copy_project(tmp_path / "origin")
+    git(origin, "init", "--quiet")
+    ks = commit_run(smoke.parents[1], origin, lambda path: "/ks/" in path and "/logs/" not in path)
+    assert any("/train/ks/hypember/" in path for path in ks) and any("/sweep/ks/" in path for path in ks)
+
+    clone = tmp_path / "clone"
+    git(tmp_path, "clone", "--quiet", str(origin), str(clone))
+    expected = job_counts(snakemake("-n", "--forceall", "--config", "scale=smoke"))
+    counts = job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout)
+    per_env = {rule: expected[rule] // 2 for rule in ("train", "sweep", "cases", "eval_reference",
+                                                       "sweep_reference", "case_reference")}
+    assert {rule: counts.get(rule) for rule in per_env} == per_env  # the gyre's jobs only
+    stamps = {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in ks}
+    run_snakemake(clone, "--config", "scale=smoke")
+    assert {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in ks} == stamps
+    assert job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout) == {}
+
+    commit_run(clone, clone, lambda path: True)  # the finished run, cubes and figures included
+    finished = tmp_path / "finished"
+    git(tmp_path, "clone", "--quiet", str(clone), str(finished))
+    assert job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout) == {}
+    config = finished / "config.yaml"
+    edited = config.read_text().replace("levels: [0.0, 0.2, 0.4], episodes: 2", "levels: [0.0, 0.2, 0.4], episodes: 3")
+    assert edited != config.read_text()
+    config.write_text(edited)
+    rerun = job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout)
+    # every sweep, and (a clone has no models) the training runs they evaluate; nothing else
+    assert rerun["sweep"] == expected["sweep"] and rerun["train"] == expected["train"]
+    assert "hyperparameters" not in rerun
+
+
+def test_git_keeps_what_a_long_run_in_parts_needs_and_not_its_models():
+    kept = ["results/long/train/gyre/td3/seed0.nc", "results/long/sweep/ks/hypember/seed4_combined.nc",
+            "results/long/cases/gyre/zero.nc", "results/long/train/ks/classical/eval.nc",
+            "results/long/benchmarks/train/ks/td3/seed0.tsv", "results/long/logs/train/ks/td3/seed0.log",
+            ".snakemake/metadata/" + snakemake_record("results/long/train/gyre/td3/seed0.nc")]
+    ignored = ["results/long/train/gyre/td3/seed0.pt", "results/long/checkpoints/gyre/td3/seed0-ab.pt",
+               "results/long/logs/train/ks/td3/seed0.ipynb", "results/quick/train/gyre/td3/seed0.nc",
+               ".snakemake/metadata/" + snakemake_record("results/quick/train/gyre/td3/seed0.nc"),
+               ".snakemake/incomplete/x", ".snakemake/log/run.log"]
+    check = subprocess.run(["git", "check-ignore", "--no-index", *kept, *ignored], cwd=ROOT,
+                           capture_output=True, text=True)
+    assert check.stdout.split() == ignored
 
 
 def test_the_report_lists_every_figure_and_table(smoke, tmp_path):
