@@ -5,8 +5,16 @@ rliable (Agarwal et al. 2021): each resample draws the seeds with replacement an
 drawn seed, that seed's episodes with replacement, so the interval carries both the spread between
 training runs and the spread between evaluation episodes. With one seed it is the ordinary episode
 bootstrap; with one value per seed (an evaluation curve's point) the seed bootstrap.
+
+A difference between two agents or selections is taken episode by episode first (`paired`): the
+sweeps give every agent, selection and level the same episodes and noise draws, so each (seed, episode)
+cell compares the two on one episode. With few seeds a percentile interval's seed level
+spans at most the seeds' own range; `paired` adds a sign count over seeds (how many seeds' own
+mean difference is above zero), and `sign_test` the chance of so many agreeing under no effect.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.stats import trim_mean
@@ -98,3 +106,31 @@ def off_scale(centres, anchors=(), k: float = 5.0, relative_floor: float = 0.5) 
     if anchors.size:
         low, high = min(low, anchors.min()), max(high, anchors.max())
     return np.isfinite(c) & ((c < low) | (c > high))
+
+
+def paired(a, b, **bootstrap) -> dict:
+    """The difference a - b of two (seed, episode) arrays, episode by episode (b may have one seed:
+    a reference controller's, the same at every seed), with its stratified bootstrap interval.
+
+    Returns mean, low, high; `resolved` (the interval excludes zero); `above` (the seeds whose own
+    mean difference is above zero) of `seeds`. NaN cells (episodes a run lacks) are left out.
+    """
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if d.ndim == 1:
+        d = d[:, None]
+    mean, low, high = stratified_bootstrap(d, **bootstrap)
+    with np.errstate(invalid="ignore"):
+        per_seed = np.array([np.nanmean(row) if np.isfinite(row).any() else np.nan for row in d])
+    per_seed = per_seed[np.isfinite(per_seed)]
+    return {"mean": mean, "low": low, "high": high, "resolved": bool(low > 0 or high < 0),
+            "above": int((per_seed > 0).sum()), "seeds": int(per_seed.size)}
+
+
+def sign_test(k: int, n: int) -> float:
+    """Two-sided sign test: the chance that at least max(k, n - k) of n seeds agree in sign when
+    each is equally likely above or below zero (n = 3, all agreeing: 0.25; n = 5: 0.0625)."""
+    if n == 0:
+        return np.nan
+    m = max(k, n - k)
+    tail = sum(math.comb(n, i) for i in range(m, n + 1)) / 2 ** n
+    return min(1.0, 2 * tail)

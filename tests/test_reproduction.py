@@ -1,43 +1,100 @@
-"""REPRODUCTION.md's numbers script on the committed quick cubes: its goal table against the same
-numbers computed here directly from the robustness cube."""
+"""REPRODUCTION.md against the committed cubes: every generated block as reproduction.py would write
+it now, a changed number caught, the verdict words never stronger than their intervals, and one
+table's numbers recomputed here directly from the robustness cube."""
+import re
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from hypember import config as hc
 
+ROOT = hc.project_root()
+SCRIPT = ROOT / "workflow" / "scripts" / "reproduction.py"
 AGENTS = ["td3", "hyperl", "polyl0_td3", "sunrise", "hypember"]
 
 
-def goal_rows(scale: str) -> dict[str, list[str]]:
-    out = subprocess.run([sys.executable, "workflow/scripts/reproduction.py", "--scale", scale],
-                         cwd=hc.project_root(), capture_output=True, text=True, check=True).stdout
-    table = out.split("### Goals")[1].split("\n\n")[1].splitlines()[2:]
-    return {cells[0]: cells[1:] for cells in
-            ([c.strip() for c in row.strip("|").split("|")] for row in table)}
+def check(doc) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPT), "--check", "--doc", str(doc)], cwd=ROOT,
+                          capture_output=True, text=True)
 
 
-def test_the_goal_table_states_the_cubes_best_agent_its_ratio_and_the_seeds_beating_zero():
+@pytest.fixture(scope="module")
+def reproduction():
+    sys.path.insert(0, str(SCRIPT.parent))
+    import reproduction
+
+    yield reproduction
+    sys.path.remove(str(SCRIPT.parent))
+
+
+def test_the_committed_document_is_what_the_committed_cubes_give():
+    done = check(ROOT / "REPRODUCTION.md")
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_a_changed_number_in_a_generated_block_fails_the_check(tmp_path):
+    text = (ROOT / "REPRODUCTION.md").read_text()
+    start = text.index("cog.out(r.verdicts())")
+    number = re.compile(r"-?\d+\.\d")
+    found = number.search(text, start)
+    assert found and found.start() < text.index("[[[end]]]", start)
+    changed = text[:found.start()] + "-999.9" + text[found.end():]
+    doc = tmp_path / "REPRODUCTION.md"
+    doc.write_text(changed)
+    done = check(doc)
+    assert done.returncode == 1
+    assert "-999.9" in done.stdout + done.stderr  # --diff shows the line that differs
+
+
+@pytest.mark.parametrize("values, word", [
+    ([[1.0, 2.0], [3.0, 4.0], [2.0, 5.0]], "holds"),
+    ([[-1.0, -2.0], [-3.0, -4.0], [-2.0, -5.0]], "against"),
+    ([[5.0, 6.0], [-4.0, -5.0], [1.0, 0.5]], "not resolved"),
+])
+def test_a_comparison_holds_only_where_its_interval_excludes_zero(reproduction, values, word):
+    c = reproduction.Comparison.of("a - b", np.array(values), 0.0)
+    assert c.word == word
+    assert (c.low > 0) == (word == "holds") and (c.high < 0) == (word == "against")
+
+
+def test_a_claim_holds_only_where_every_comparison_does(reproduction):
+    c = lambda lo, hi: reproduction.Comparison("x", (lo + hi) / 2, lo, hi, 3, 3)  # noqa: E731
+    assert reproduction.judge([c(1, 2), c(0.5, 3)]) == "holds"
+    assert reproduction.judge([c(1, 2), c(-1, 3)]) == "partly"
+    assert reproduction.judge([c(1, 2), c(-3, -1)]) == "mixed"
+    assert reproduction.judge([c(-1, 2), c(-3, -1)]) == "against"
+    assert reproduction.judge([c(-1, 2), c(-3, 1)]) == "not resolved"
+
+
+def test_the_competence_table_states_the_cubes_return_ratio_and_seeds_beating_zero(reproduction):
     config = hc.load(scale="quick")
-    rob = xr.load_dataset(hc.project_root() / "results/quick/cubes/robustness.nc", engine="h5netcdf")
-    rows = goal_rows("quick")
-    assert set(rows) == set(rob["env"].values)
-    for env, cells in rows.items():
+    rob = xr.load_dataset(ROOT / "results/quick/cubes/robustness.nc", engine="h5netcdf")
+    block = reproduction.competence("quick")
+    for env, part in zip(("ks", "gyre"), block.split("\n\n")[1::2]):
+        rows = {r[0]: r[1:] for r in ([c.strip() for c in line.strip("|").split("|")]
+                                      for line in part.splitlines()[2:])}
         at0 = rob["return"].sel(env=env, scenario="measurement", level=0.0)
-        mean = {a: float(at0.sel(algo=a, selection=hc.headline_selection(config, a)).mean())
-                for a in AGENTS}
-        ref = {r: float(at0.sel(algo=r, selection="mean", seed=0).mean()) for r in ("zero", "classical")}
-        best = max(mean, key=mean.get)
-        ratio = mean[best] / ref["classical"]
-        assert cells[1] == f"{ratio:.2f}x"
-        assert cells[3] == ("**yes**" if ratio <= config["report"]["goal"]["within_classical"]
-                            and (env == "ks" or float(rob["success"].sel(
-                                env=env, scenario="measurement", level=0.0, algo=best,
-                                selection=hc.headline_selection(config, best)).mean()) >= 0.9)
-                            else "no")
-        assert cells[4].startswith("**yes**" if mean["hyperl"] > mean["td3"] else "no")
-        seeds = np.concatenate([at0.sel(algo=a, selection=hc.headline_selection(config, a))
-                                .mean("episode").values for a in AGENTS])
-        assert cells[6].startswith(f"{int((seeds > ref['zero']).sum())} / {len(seeds)}")
+        classical = float(at0.sel(algo="classical", selection="mean", seed=0).mean())
+        zero = at0.sel(algo="zero", selection="mean", seed=0).mean("episode")
+        for algo in AGENTS:
+            x = at0.sel(algo=algo, selection=hc.headline_selection(config, algo))
+            name = next(k for k in rows if k.split(" (")[0] == reproduction.label(algo))
+            assert rows[name][0].startswith(f"{float(x.mean()):,.1f} [")
+            assert rows[name][3] == f"{float(x.mean()) / classical:,.2f}x"
+            seeds = x.mean("episode").values
+            assert rows[name][-1] == f"{int((seeds > float(zero)).sum())}/{seeds.size}"
+
+
+def test_paired_differences_count_seeds_and_the_sign_test_reads_them():
+    from hypember.stats import paired, sign_test
+
+    a = np.array([[3.0, 5.0], [1.0, 1.0], [-2.0, 0.0]])
+    d = paired(a, np.array([[1.0, 1.0]]))  # a reference's one seed, the same episodes
+    assert d["mean"] == pytest.approx(np.mean(a - 1.0))
+    assert (d["above"], d["seeds"]) == (1, 3)  # seed means 3, 0, -2: one above zero
+    assert not d["resolved"]
+    assert sign_test(3, 3) == pytest.approx(0.25) and sign_test(5, 5) == pytest.approx(0.0625)
+    assert sign_test(2, 3) == 1.0
