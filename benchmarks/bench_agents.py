@@ -41,9 +41,8 @@ sys.path.insert(0, str(ROOT))
 
 from hypember import agents  # noqa: E402
 from hypember import config as hc  # noqa: E402
-from hypember import cube  # noqa: E402
+from hypember import runtime  # noqa: E402
 from hypember.agents import select  # noqa: E402
-from hypember.agents.common import native_bf16  # noqa: E402
 from hypember.agents.sunrise import squashed_gaussian  # noqa: E402
 from hypember.nets import HyperNet, PolyL0Actor  # noqa: E402
 
@@ -365,20 +364,20 @@ def main(argv=None) -> int:
     act_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
     names = args.agents.split(",")
 
-    units = cube.cpu_matrix_units()
+    units = runtime.cpu_matrix_units()
     g1, g2 = gemm_gflops(1), gemm_gflops(2)
     gb = {1: gemm_gflops(1, torch.bfloat16), 2: gemm_gflops(2, torch.bfloat16)}
     gemm = {1: g1, 2: g2}.get(args.threads, g2)
     gemm_bf16 = gb.get(args.threads, gb[2])
     command = " ".join(["python benchmarks/bench_agents.py", *(argv if argv is not None else sys.argv[1:])])
     print(f"`{command}`")
-    print(f"CPU: {cube.cpu_model()}; torch capability {torch.backends.cpu.get_cpu_capability()}; "
+    print(f"CPU: {runtime.cpu_model()}; torch capability {torch.backends.cpu.get_cpu_capability()}; "
           f"bf16 matrix units: {units}")
     print(f"torch {torch.__version__}; GEMM 1024^3 float32 {g1:.0f} GFLOP/s (1 thread), {g2:.0f} "
           f"(2 threads); bfloat16 {gb[1]:.0f} (1 thread), {gb[2]:.0f} (2 threads)")
     if units == "none":
-        vector = ("natively (AVX512-BF16 dot products)" if cube.cpu_bf16_vector()
-                  else "in oneDNN's AVX512 kernels" if native_bf16() else "emulated (slow)")
+        vector = ("natively (AVX512-BF16 dot products)" if runtime.cpu_bf16_vector()
+                  else "in oneDNN's AVX512 kernels" if runtime.native_bf16() else "emulated (slow)")
         print(f"no bf16 matrix units: bf16 runs on vector units here, {vector}, and the matrix-unit "
               "goals are not measured by this run")
     print(f"agents run with {args.threads} thread(s), batch {args.batch}, clock {args.clock}; "
@@ -451,7 +450,7 @@ def main(argv=None) -> int:
                 print(f"  {scale:6} {row['agent']:9} {key} {row[key]:.2f} (at least {least}): {verdict}")
     if args.json:
         args.json.write_text(json.dumps({
-            "cpu_model": cube.cpu_model(), "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
+            "cpu_model": runtime.cpu_model(), "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
             "cpu_matrix_units": units, "torch_version": torch.__version__,
             "gemm_gflops": {"1": g1, "2": g2, "bf16_1": gb[1], "bf16_2": gb[2], "1_end": g1_end},
             "command": command, "threads": args.threads, "batch": args.batch, "rows": rows}, indent=1))

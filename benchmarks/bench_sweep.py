@@ -29,7 +29,7 @@ import torch
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hypember import agents, controllers, cube, evaluate  # noqa: E402
+from hypember import agents, controllers, evaluate, runtime  # noqa: E402
 from hypember import config as hc  # noqa: E402
 from hypember.envs import vec_class  # noqa: E402
 from hypember.envs.perturb import scenario_levels  # noqa: E402
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     config = hc.load(ROOT / "config.yaml", scale=args.scale)
     lines = [f"One `{SCENARIO}` sweep job of the {args.scale} scale, batched against episode by "
              f"episode (`python benchmarks/bench_sweep.py --scale {args.scale}`; CPU seconds, one "
-             f"thread, {cube.cpu_model()}; one at a time: {args.sample} episodes timed, scaled to "
+             f"thread, {runtime.cpu_model()}; one at a time: {args.sample} episodes timed, scaled to "
              f"the job).", "",
              "| env | agent | episodes (levels x selections x episodes) | batched s | one at a time s "
              "| speed-up | batched, zero action s | bound | level-0 return, batched / one at a time |",

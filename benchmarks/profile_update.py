@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_agents import ACT_DIM, OBS_DIM, gemm_gflops, make_batch  # noqa: E402
 
-from hypember import agents, cube  # noqa: E402
+from hypember import agents, runtime  # noqa: E402
 from hypember import config as hc  # noqa: E402
 
 KINDS = {
@@ -86,9 +86,9 @@ def header(script: str, argv) -> tuple[dict, str]:
     torch.set_num_threads(1)
     peak = {"fp32": gemm_gflops(1), "bf16": gemm_gflops(1, torch.bfloat16)}
     command = " ".join([f"python benchmarks/{script}", *(argv if argv is not None else sys.argv[1:])])
-    return peak, (f"CPU {cube.cpu_model()}, torch {torch.__version__}, capability "
+    return peak, (f"CPU {runtime.cpu_model()}, torch {torch.__version__}, capability "
                   f"{torch.backends.cpu.get_cpu_capability()}, bf16 matrix units: "
-                  f"{cube.cpu_matrix_units()}; one thread, batch 256; 1024^3 GEMM {peak['fp32']:.0f} "
+                  f"{runtime.cpu_matrix_units()}; one thread, batch 256; 1024^3 GEMM {peak['fp32']:.0f} "
                   f"GFLOP/s fp32, {peak['bf16']:.0f} bf16 at the start; `{command}`.")
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 import xarray as xr
 
+from hypember import runtime
 from hypember.digest import digest
 
 ENGINE = "h5netcdf"
@@ -73,42 +74,6 @@ KNOWN = {
 
 
 @functools.cache
-def cpu_model() -> str:
-    """The CPU's model name (/proc/cpuinfo), or the platform's processor string elsewhere."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    import platform
-
-    return platform.processor() or "unknown"
-
-
-@functools.cache
-def _cpu_flags() -> frozenset:
-    try:
-        return frozenset(Path("/proc/cpuinfo").read_text().split())
-    except OSError:
-        return frozenset()
-
-
-@functools.cache
-def cpu_matrix_units() -> str:
-    """The CPU's bf16 matrix units as /proc/cpuinfo names them ("amx_bf16"), else "none"."""
-    if "amx_bf16" in _cpu_flags() or torch.cpu._is_amx_tile_supported():
-        return "amx_bf16"
-    return "none"
-
-
-def cpu_bf16_vector() -> bool:
-    """Whether the CPU has bf16 dot-product vector instructions (AVX512-BF16), which oneDNN uses
-    where there are no matrix units."""
-    return "avx512_bf16" in _cpu_flags()
-
-
-@functools.cache
 def git_commit() -> str:
     """Commit of the project checkout, with "-dirty" for uncommitted changes to tracked files
     outside results/ (a run rewrites the committed cubes and figures there); "unknown" without git."""
@@ -148,22 +113,22 @@ def provenance(config=None, *, scale=None, device=None, wall_time_s=None) -> dic
         "torch_version": str(torch.__version__),
         "numpy_version": np.__version__,
         # bit-identity holds per CPU kind: another CPU rounds differently from the first update on
-        "cpu_model": cpu_model(),
-        "cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
-        "cpu_matrix_units": cpu_matrix_units(),
+        "cpu_model": runtime.cpu_model(),
+        "cpu_capability": runtime.cpu_capability(),
+        "cpu_matrix_units": runtime.cpu_matrix_units(),
         "torch_threads": torch.get_num_threads(),
     }
     if config is not None:
         attrs["config"] = json.dumps(config, sort_keys=True, default=str)
         attrs["config_hash"] = config_hash(config)
         scale = scale if scale is not None else config.get("scale")
-        runtime = config.get("runtime", config.get("agent", {}))  # a train job's runtime is in its agent
-        device = device if device is not None else runtime.get("device")
+        settings = config.get("runtime", config.get("agent", {}))  # a train job's runtime is in its agent
+        device = device if device is not None else settings.get("device")
         for key in ("precision", "compile"):
-            if runtime.get(key) is not None:
-                attrs[key] = str(runtime[key])
+            if settings.get(key) is not None:
+                attrs[key] = str(settings[key])
     if device == "auto":  # record what "auto" meant on this machine
-        device = f"auto ({'cuda' if torch.cuda.is_available() else 'cpu'})"
+        device = f"auto ({runtime.resolve_device('auto').type})"
     for key, value in (("scale", scale), ("device", device), ("wall_time_s", wall_time_s)):
         if value is not None:
             attrs[key] = value if isinstance(value, (int, float)) else str(value)

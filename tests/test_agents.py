@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import torch
 
-from hypember import agents
-from hypember.agents import common, select
+from hypember import agents, runtime
+from hypember.agents import select
 
 OBS = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
 ACT = gym.spaces.Box(np.array([0.0, -1.0], np.float32), np.array([3.0, 1.0], np.float32))
@@ -138,7 +138,7 @@ def test_ucb_and_ua_selection_constructed_ensemble():
     obs = np.zeros((4, 1), np.float32)  # actions come back rescaled to the Box [-2, 2]
     ucb = constructed_agent([1.0, 0.0, -1.0])
     np.testing.assert_allclose(ucb.act(obs, "explore"), np.full((4, 1), -0.4), atol=1e-3)
-    ucb.hparams["ucb_eta"] = 0.0
+    ucb.ucb_eta = 0.0
     np.testing.assert_allclose(ucb.act(obs, "explore"), np.full((4, 1), 1.8), atol=1e-3)
     ua = constructed_agent([-1.0, 0.0, 1.0])
     np.testing.assert_allclose(ua.act(obs, "ua", lam=0.0), np.full((4, 1), 1.8), atol=1e-5)
@@ -152,9 +152,8 @@ def test_weighted_bellman_target_constructed_ensemble():
     std_j Qbar_j(s', a'_i) = |a'_i - 1| sqrt(2/3); w_i = sigmoid(-std_i * 1) + 0.5;
     y_i = r + gamma (1 - term) (Qbar_i(s', a'_i) - alpha_i log pi_i)."""
     agent = constructed_agent([1.0, 0.0, -1.0])
-    agent.randn = lambda *shape: torch.zeros(shape)  # sample exactly at the means
     rew, term = torch.tensor([1.0, 2.0]), torch.tensor([0.0, 1.0])
-    y, w = agent.targets(rew, torch.zeros(2, 1), term)
+    y, w = agent.targets(rew, torch.zeros(2, 1), term, noise=torch.zeros(3, 2, 1))  # at the means
     a = torch.tensor([0.5, -0.2, 0.9])
     std = (a - 1).abs() * math.sqrt(2 / 3)
     torch.testing.assert_close(w, (torch.sigmoid(-std) + 0.5)[:, None].expand(3, 2))
@@ -385,7 +384,7 @@ def test_checkpoint_resumes_bit_identically(name, precision):
         assert torch.equal(p, q)
 
 
-@pytest.mark.skipif(not agents.common.cpp_compiler(), reason="torch.compile on the CPU needs a C++ compiler")
+@pytest.mark.skipif(not runtime.cpp_compiler(), reason="torch.compile on the CPU needs a C++ compiler")
 def test_compiled_agent_matches_eager_and_shares_its_checkpoints():
     """runtime compile: the same updates as eager (to rounding) through both delay branches,
     the poly actor's sampled gates included, and checkpoints that load either way."""
@@ -560,10 +559,10 @@ def test_bf16_warns_where_the_cpu_emulates_it(kernels, monkeypatch):
     """bf16 without oneDNN's bf16 kernels is emulated (12-25x slower than fp32): the agent says so,
     and only then (an fp32 agent never warns)."""
     if kernels is not None:
-        monkeypatch.setattr(common, "native_bf16", lambda: kernels)
+        monkeypatch.setattr(runtime, "native_bf16", lambda: kernels)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         make("td3", precision="bf16", device="cpu")
         make("td3", precision="fp32", device="cpu")
     emulated = [w for w in caught if "without oneDNN bf16 kernels" in str(w.message)]
-    assert len(emulated) == (0 if common.native_bf16() else 1), [str(w.message) for w in caught]
+    assert len(emulated) == (0 if runtime.native_bf16() else 1), [str(w.message) for w in caught]

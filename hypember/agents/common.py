@@ -1,4 +1,5 @@
-"""What both agent families share: hyperparameter validation, spaces, devices, checkpoints.
+"""What both agent families share: hyperparameter validation, spaces, acting in the tanh range,
+the critic loss, checkpoints, optimisers and soft updates (the machine is hypember.runtime's).
 
 No hyperparameter has a default here: every key of config.yaml's `agent_defaults` merged with
 `algorithms[name]` is required, with the schema's limits; only the runtime keys (device,
@@ -9,13 +10,12 @@ from __future__ import annotations
 import contextlib
 import copy
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from .. import schema
+from .. import runtime, schema
 
 # The paper's five agents: name -> (family, actor network type, critic network type). A family
 # is one class (hypember.agents.FAMILIES); the name fixes which networks it trains.
@@ -76,38 +76,6 @@ def validate_hparams(name: str, hparams: dict) -> dict:
     return out
 
 
-_ALLOCATOR_TUNED = False
-
-
-def tune_allocator() -> bool:
-    """Keep freed memory in glibc's heap (no mmap/munmap per tensor up to 32 MB, no trimming).
-
-    The ensembles allocate many 1-30 MB activations per update; by default glibc maps and unmaps
-    each one, and every update then pays the page faults of first-touching fresh memory (measured:
-    ReLU forward/backward on (5, 256, 256) 2-3x slower, a quick SUNRISE update about 12 % slower).
-    Process-wide, once, Linux/glibc only; set HYPEMBER_NO_MALLOPT=1 to skip it.
-    """
-    global _ALLOCATOR_TUNED
-    if _ALLOCATOR_TUNED:
-        return True
-    import os
-    import sys
-
-    if not sys.platform.startswith("linux") or os.environ.get("HYPEMBER_NO_MALLOPT"):
-        return False
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL("libc.so.6")
-        m_trim_threshold, m_mmap_threshold = -1, -3
-        ok = libc.mallopt(m_mmap_threshold, 32 * 1024 * 1024) == 1
-        ok = ok and libc.mallopt(m_trim_threshold, 1024 * 1024 * 1024) == 1
-    except (OSError, AttributeError):
-        return False
-    _ALLOCATOR_TUNED = ok
-    return ok
-
-
 def atomic_save(path, state) -> Path:
     """torch.save to a temporary file beside `path`, then rename: a kill never leaves half a file."""
     path = Path(path)
@@ -119,27 +87,6 @@ def atomic_save(path, state) -> Path:
     finally:
         tmp.unlink(missing_ok=True)
     return path
-
-
-def cpp_compiler() -> str | None:
-    """The C++ compiler inductor would use on the CPU, if there is one."""
-    import shutil
-
-    return os.environ.get("CXX") or shutil.which("g++") or shutil.which("clang++")
-
-
-def native_bf16() -> bool:
-    """Whether oneDNN has bf16 kernels for this CPU (AVX512 or better: AVX512-BF16 and AMX run
-    bf16 natively, plain AVX512 converts in its kernels); without them bf16 is emulated."""
-    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
-
-
-def resolve_device(device: str) -> torch.device:
-    if device == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if device == "cuda" and not torch.cuda.is_available():
-        raise ValueError("hyperparameter 'device' is 'cuda' but no CUDA device is available")
-    return torch.device(device)
 
 
 def _box(space, what: str):
@@ -166,17 +113,11 @@ class AgentBase:
             raise ValueError(f"action_space needs finite bounds with high > low, got {act_space!r}")
         self.obs_dim, self.act_dim = int(obs_space.shape[0]), int(act_space.shape[0])
         self._low32, self._high32 = low.astype(np.float32), high.astype(np.float32)
-        if hp["threads"] is not None:
-            torch.set_num_threads(hp["threads"])
-        self.device = resolve_device(hp["device"])
-        if self.device.type == "cpu":
-            tune_allocator()
+        self.device = runtime.prepare(hp["device"], hp["precision"], hp["threads"], f"agent {name!r}")
         self.bf16 = hp["precision"] == "bf16"
-        if self.bf16 and self.device.type == "cpu" and not native_bf16():
-            warnings.warn(f"agent {name!r}: precision bf16 on a CPU without oneDNN bf16 kernels "
-                          f"(capability {torch.backends.cpu.get_cpu_capability()}): its matrix "
-                          "products are emulated, 12-25x slower than fp32 on the CPU measured "
-                          "(docs/speed.md); runtime.precision fp32 is faster here", stacklevel=2)
+        # the hyperparameters both families read in their updates, unpacked once
+        self.gamma, self.tau, self.policy_delay = hp["gamma"], hp["tau"], hp["policy_delay"]
+        self.obs_squash, self.huber = hp["obs_squash"], hp["critic_loss"] == "huber"
         self.center = torch.as_tensor((high + low) / 2, dtype=torch.float32, device=self.device)
         self.scale = torch.as_tensor((high - low) / 2, dtype=torch.float32, device=self.device)
         # initialisation draws from a CPU generator (same weights on every device), sampling
@@ -191,7 +132,7 @@ class AgentBase:
         and so checkpoints, stay those of the eager network). Compiled code may round differently
         from eager, so a compiled run is bit-identical only to compiled runs."""
         if self.hparams["compile"]:
-            if self.device.type == "cpu" and not cpp_compiler():
+            if self.device.type == "cpu" and not runtime.cpp_compiler():
                 raise ValueError(f"agent {self.name!r}: runtime 'compile' on the CPU needs a C++ "
                                  "compiler for torch.compile's inductor (g++, clang++ or $CXX)")
             for net in nets:
@@ -228,7 +169,7 @@ class AgentBase:
 
     def _squash(self, obs: torch.Tensor) -> torch.Tensor:
         """What every network sees of an observation: itself, or c tanh(o / c) with obs_squash c."""
-        c = self.hparams["obs_squash"]
+        c = self.obs_squash
         return obs if c is None else c * torch.tanh(obs / c)
 
     def _batch(self, batch: dict):
@@ -238,15 +179,30 @@ class AgentBase:
                 raise ValueError(f"agent {self.name!r}: update batch lacks '{key}'")
         obs = self._tensor(batch["obs"], "batch['obs']", (None, self.obs_dim))
         b = obs.shape[0]
-        act = self._tensor(batch["action"], "batch['action']", (b, self.act_dim))
-        rew = self._tensor(batch["reward"], "batch['reward']", (b,))
-        nobs = self._tensor(batch["next_obs"], "batch['next_obs']", (b, self.obs_dim))
-        term = self._tensor(batch["terminated"], "batch['terminated']", (b,))
-        return self._squash(obs), self.to_unit(act), rew, self._squash(nobs), term
+        action = self._tensor(batch["action"], "batch['action']", (b, self.act_dim))
+        reward = self._tensor(batch["reward"], "batch['reward']", (b,))
+        next_obs = self._tensor(batch["next_obs"], "batch['next_obs']", (b, self.obs_dim))
+        terminated = self._tensor(batch["terminated"], "batch['terminated']", (b,))
+        return self._squash(obs), self.to_unit(action), reward, self._squash(next_obs), terminated
+
+    @staticmethod
+    def q(critic, obs: torch.Tensor, action: torch.Tensor, idx: slice | None = None) -> torch.Tensor:
+        """Q_j(s, a) of each critic j in float32, (members, B); `action` is (B, A), one action per
+        observation shared by all critics, or (N, B, A), critic j at member j's action a_j. Hides
+        the critics' (N, K, B, A) calling convention (hypember.nets.mlp.MLPCritic) with K = 1;
+        `idx` keeps some critics (TD3's actor step: the first twin)."""
+        per_member = action[None, None] if action.dim() == 2 else action[:, None]
+        return critic(obs, per_member, idx=idx)[:, 0].float()
+
+    @staticmethod
+    def q_of_every_action(critic, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Q_j(s, a_i) of every critic j at every member i's action: actions (N, B, A) ->
+        (N critics, N actions, B) in float32 (the critics' convention with K = N)."""
+        return critic(obs, actions[None]).float()
 
     def critic_loss(self, q: torch.Tensor, y: torch.Tensor, w: torch.Tensor | None = None):
         """q, y (members, B) -> sum over members of the (weighted) batch mean of MSE or Huber."""
-        if self.hparams["critic_loss"] == "huber":
+        if self.huber:
             err = torch.nn.functional.smooth_l1_loss(q, y, reduction="none", beta=1.0)
         else:
             err = (q - y).pow(2)
@@ -336,7 +292,7 @@ class AgentBase:
         a = np.asarray(actions) if not isinstance(actions, torch.Tensor) else actions
         a = self._tensor(a[None] if a.ndim == 1 else a, "actions", (o.shape[0], self.act_dim))
         with self.autocast():
-            q = self.critic(o, self.to_unit(a)[None, None])[:, 0].float()
+            q = self.q(self.critic, o, self.to_unit(a))
         q = q.cpu().numpy()
         return q[:, 0] if single else q
 

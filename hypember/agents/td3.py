@@ -39,14 +39,16 @@ class TD3Agent(AgentBase):
     def __init__(self, name, observation_space, action_space, hparams):
         super().__init__(name, observation_space, action_space, hparams)
         hp = self.hparams
-        g = self.init_generator
-        self.actor = make_actor(hp["actor"], 1, self.obs_dim, self.act_dim, g).to(self.device)
-        self.critic = make_critic(hp["critic"], 2, self.obs_dim, self.act_dim, g).to(self.device)
+        self.explore_noise = hp["explore_noise"]
+        self.target_noise, self.noise_clip = hp["target_noise"], hp["noise_clip"]
+        self.is_poly = hp["actor"]["type"] == "poly"
+        init = self.init_generator
+        self.actor = make_actor(hp["actor"], 1, self.obs_dim, self.act_dim, init).to(self.device)
+        self.critic = make_critic(hp["critic"], 2, self.obs_dim, self.act_dim, init).to(self.device)
         self.actor_target = copy.deepcopy(self.actor)
         self.critic_target = copy.deepcopy(self.critic)
         set_requires_grad(self.actor_target, False)
         set_requires_grad(self.critic_target, False)
-        self.is_poly = hp["actor"]["type"] == "poly"
         decay = hp["actor"]["adamw_weight_decay"] if self.is_poly else None
         self.actor_opt = make_adam(self.actor.parameters(), hp["actor_lr"], self.device,
                                    weight_decay=decay)
@@ -73,55 +75,61 @@ class TD3Agent(AgentBase):
                              f"(mode {mode!r}: 'ua' needs an ensemble), got {mode!r}")
         o, single = self._obs(obs)
         with self.autocast():
-            a = self._pi(self.actor, o)
+            action = self._pi(self.actor, o)
         if mode == "explore":
-            a = (a + self.hparams["explore_noise"] * self.randn(*a.shape)).clamp(-1.0, 1.0)
-        out = self.to_env(a)
+            action = (action + self.explore_noise * self.randn(*action.shape)).clamp(-1.0, 1.0)
+        out = self.to_env(action)
         return out[0] if single else out
 
     @torch.no_grad()
-    def targets(self, rew, nobs, term):
+    def targets(self, reward, next_obs, terminated):
         """TD3 targets y (B,): twin-min over the target critics with target policy smoothing."""
-        hp = self.hparams
         with self.autocast():
-            na = self._pi(self.actor_target, nobs)
-            if hp["target_noise"] > 0:  # 0: no smoothing, and no draw from the generator
-                noise = (hp["target_noise"] * self.randn(*na.shape)).clamp(-hp["noise_clip"],
-                                                                           hp["noise_clip"])
-                na = (na + noise).clamp(-1.0, 1.0)
-            tq = self.critic_target(nobs, na[None, None])[:, 0].float().min(0).values
-        return rew + hp["gamma"] * (1.0 - term) * tq
+            next_action = self._pi(self.actor_target, next_obs)
+            if self.target_noise > 0:  # 0: no smoothing, and no draw from the generator
+                noise = (self.target_noise * self.randn(*next_action.shape)).clamp(
+                    -self.noise_clip, self.noise_clip)
+                next_action = (next_action + noise).clamp(-1.0, 1.0)
+            qf_next_target = self.q(self.critic_target, next_obs, next_action)  # (2, B)
+            min_qf_next_target = qf_next_target.min(0).values
+        return reward + self.gamma * (1.0 - terminated) * min_qf_next_target
 
     def update(self, batch: dict) -> dict:
-        hp = self.hparams
-        obs, act, rew, nobs, term = self._batch(batch)
-        y = self.targets(rew, nobs, term)
+        obs, action, reward, next_obs, terminated = self._batch(batch)
+        next_q_value = self.targets(reward, next_obs, terminated)
         with self.autocast():
-            q = self.critic(obs, act[None, None])[:, 0].float()
-        closs = self.critic_loss(q, y.expand_as(q))
+            qf_values = self.q(self.critic, obs, action)                       # (2, B): Q_1, Q_2
+        qf_loss = self.critic_loss(qf_values, next_q_value.expand_as(qf_values))
         self.critic_opt.zero_grad(set_to_none=True)
-        closs.backward()
+        qf_loss.backward()
         self.critic_opt.step()
         self.updates += 1
-        info = {"critic_loss": closs.detach(), "q_mean": q.detach().mean()}
-        if self.updates % hp["policy_delay"] == 0:
-            set_requires_grad(self.critic, False)
-            try:
-                with self.autocast():
-                    pa = self._pi(self.actor, obs, sample=self.is_poly)
-                    q1 = self.critic(obs, pa[None, None], idx=slice(0, 1)).float()
-                aloss = -q1.mean()
-                if self.is_poly:
-                    reg = self.actor.regularization()
-                    info["l0"] = self.actor.expected_l0().detach()
-                    info["l0_reg"] = reg.detach()
-                    aloss = aloss + reg
-                self.actor_opt.zero_grad(set_to_none=True)
-                aloss.backward()
-                self.actor_opt.step()
-            finally:
-                set_requires_grad(self.critic, True)
-            soft_update(self.actor_target, self.actor, hp["tau"])
-            soft_update(self.critic_target, self.critic, hp["tau"])
-            info["actor_loss"] = aloss.detach()
+        info = {"critic_loss": qf_loss.detach(), "q_mean": qf_values.detach().mean()}
+        if self.updates % self.policy_delay == 0:
+            info |= self._actor_step(obs)
+            soft_update(self.actor_target, self.actor, self.tau)
+            soft_update(self.critic_target, self.critic, self.tau)
+        return info
+
+    def _actor_step(self, obs) -> dict:
+        """One step on -mean Q_1(s, pi(s)) (+ a poly actor's L0 regulariser), no critic weight
+        gradients; its losses."""
+        info = {}
+        set_requires_grad(self.critic, False)
+        try:
+            with self.autocast():
+                pi = self._pi(self.actor, obs, sample=self.is_poly)
+                qf1_pi = self.q(self.critic, obs, pi, idx=slice(0, 1))
+            actor_loss = -qf1_pi.mean()
+            if self.is_poly:
+                l0_reg = self.actor.regularization()
+                info["l0"] = self.actor.expected_l0().detach()
+                info["l0_reg"] = l0_reg.detach()
+                actor_loss = actor_loss + l0_reg
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_opt.step()
+        finally:
+            set_requires_grad(self.critic, True)
+        info["actor_loss"] = actor_loss.detach()
         return info
