@@ -33,6 +33,7 @@ from hypember import agents, controllers, evaluate, runtime  # noqa: E402
 from hypember import config as hc  # noqa: E402
 from hypember.envs import vec_class  # noqa: E402
 from hypember.envs.perturb import scenario_levels  # noqa: E402
+from results_table import Table  # noqa: E402  (beside this script)
 
 SCENARIO = "measurement"
 
@@ -92,22 +93,20 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     config = hc.load(ROOT / "config.yaml", scale=args.scale)
-    lines = [f"One `{SCENARIO}` sweep job of the {args.scale} scale, batched against episode by "
-             f"episode (`python benchmarks/bench_sweep.py --scale {args.scale}`; CPU seconds, one "
-             f"thread, {runtime.cpu_model()}; one at a time: {args.sample} episodes timed, scaled to "
-             f"the job).", "",
-             "| env | agent | episodes (levels x selections x episodes) | batched s | one at a time s "
-             "| speed-up | batched, zero action s | bound | level-0 return, batched / one at a time |",
-             "|---" * 9 + "|"]
+    table = Table(["env", "agent", "episodes (levels x selections x episodes)", "batched s",
+                   "one at a time s", "speed-up", "batched, zero action s", "bound",
+                   "level-0 return, batched / one at a time"],
+                  preamble=[f"One `{SCENARIO}` sweep job of the {args.scale} scale, batched against "
+                            f"episode by episode (`python benchmarks/bench_sweep.py --scale {args.scale}`; "
+                            f"CPU seconds, one thread, {runtime.cpu_model()}; one at a time: {args.sample} "
+                            "episodes timed, scaled to the job).", ""])
     for env_name in config["envs"]:
         for algo in args.agents.split(","):
             r = measure(config, env_name, algo, args.sample)
-            lines.append(f"| {env_name} | {algo} | {r['episodes']} | {r['batched_s']:.1f} | "
-                         f"{r['one_at_a_time_s']:.0f} | {r['speedup']:.0f}x | "
-                         f"{r['env_only_s']:.1f} | {r['bound']:.0f}x | "
-                         f"{r['level0_return'][0]:.2f} / {r['level0_return'][1]:.2f} |")
-            print(lines[-1], flush=True)
-    args.out.write_text("\n".join(lines) + "\n")
+            table.add(env_name, algo, r["episodes"], f"{r['batched_s']:.1f}", f"{r['one_at_a_time_s']:.0f}",
+                      f"{r['speedup']:.0f}x", f"{r['env_only_s']:.1f}", f"{r['bound']:.0f}x",
+                      f"{r['level0_return'][0]:.2f} / {r['level0_return'][1]:.2f}")
+    table.write(args.out)
     return 0
 
 

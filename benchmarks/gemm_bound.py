@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_agents import gemm_gflops, make_batch  # noqa: E402
 from profile_update import header, make_agent  # noqa: E402
+from results_table import Table  # noqa: E402
 
 from hypember import agents  # noqa: E402
 
@@ -128,11 +129,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/gemm_bound.md")
     args = ap.parse_args(argv)
     peak, machine = header("gemm_bound.py", argv)
-    lines = [machine, "",
-             "| scale | agent | precision | ms / update | its matrix products alone, ms (calls) "
-             "| products' share | their GFLOP/s (of the GEMM rate) | bound: update / products "
-             "| bf16's bound over fp32: fp32 update / bf16 products |",
-             "|---" * 9 + "|"]
+    table = Table(["scale", "agent", "precision", "ms / update", "its matrix products alone, ms (calls)",
+                   "products' share", "their GFLOP/s (of the GEMM rate)", "bound: update / products",
+                   "bf16's bound over fp32: fp32 update / bf16 products"], preamble=[machine, ""])
     for scale in args.scales.split(","):
         for name in args.agents.split(","):
             fp32_ms = None
@@ -141,14 +140,12 @@ def main(argv=None) -> int:
                 fp32_ms = r["update_ms"] if precision == "fp32" else fp32_ms
                 over_fp32 = (f"{fp32_ms / r['products_ms']:.2f}x"
                              if precision == "bf16" and fp32_ms is not None else "")
-                lines.append(f"| {scale} | {name} | {precision} | {r['update_ms']:.1f} | "
-                             f"{r['products_ms']:.1f} ({r['calls']:.0f}) | {1 / r['bound']:.0%} | "
-                             f"{r['gflops']:.0f} ({r['gflops'] / peak[precision]:.2f}) | {r['bound']:.2f}x "
-                             f"| {over_fp32} |")
-                print(lines[-1], flush=True)
-    lines += ["", f"1024^3 GEMM at the end: {gemm_gflops(1):.0f} GFLOP/s fp32 (a large change from the "
-                  "start means the machine was shared during the run)."]
-    args.out.write_text("\n".join(lines) + "\n")
+                table.add(scale, name, precision, f"{r['update_ms']:.1f}",
+                          f"{r['products_ms']:.1f} ({r['calls']:.0f})", f"{1 / r['bound']:.0%}",
+                          f"{r['gflops']:.0f} ({r['gflops'] / peak[precision]:.2f})", f"{r['bound']:.2f}x",
+                          over_fp32)
+    table.write(args.out, closing=["", f"1024^3 GEMM at the end: {gemm_gflops(1):.0f} GFLOP/s fp32 (a "
+                                       "large change from the start means the machine was shared during the run)."])
     return 0
 
 

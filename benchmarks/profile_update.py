@@ -29,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_agents import ACT_DIM, OBS_DIM, gemm_gflops, make_batch  # noqa: E402
+from results_table import Table  # noqa: E402
 
 from hypember import agents, runtime  # noqa: E402
 from hypember import config as hc  # noqa: E402
@@ -101,21 +102,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     kinds = [*KINDS, "elementwise and other"]
     peak, machine = header("profile_update.py", argv)
-    lines = [machine, "",
-             "| scale | agent | precision | ms / update (profiled ops) | " + " | ".join(kinds)
-             + " | matrix products' GFLOP/s (of the GEMM rate) | bound: time / matrix products' time |",
-             "|---" * (6 + len(kinds)) + "|"]
+    table = Table(["scale", "agent", "precision", "ms / update (profiled ops)", *kinds,
+                   "matrix products' GFLOP/s (of the GEMM rate)", "bound: time / matrix products' time"],
+                  preamble=[machine, ""])
     for scale in args.scales.split(","):
         for name in args.agents.split(","):
             for precision in ("fp32", "bf16"):
                 shares, per, rate = split(scale, name, precision,
                                           args.updates if scale == "quick" else 2)
-                lines.append(f"| {scale} | {name} | {precision} | {per * 1e3:.0f} | "
-                             + " | ".join(f"{shares.get(k, 0.0):.0%}" for k in kinds)
-                             + f" | {rate:.0f} ({rate / peak[precision]:.2f}) "
-                               f"| {1 / shares['matrix products']:.2f}x |")
-                print(lines[-1], flush=True)
-    args.out.write_text("\n".join(lines) + "\n")
+                table.add(scale, name, precision, f"{per * 1e3:.0f}",
+                          *(f"{shares.get(k, 0.0):.0%}" for k in kinds),
+                          f"{rate:.0f} ({rate / peak[precision]:.2f})",
+                          f"{1 / shares['matrix products']:.2f}x")
+    table.write(args.out)
     return 0
 
 
