@@ -90,7 +90,6 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
     `checkpoint_every` episodes and at the end.
     """
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    low, high = env.action_space.low, env.action_space.high
     evaluation = None if evaluator is None else {
         "every": eval_every, "episodes": evaluator.episodes, "seed": evaluator.seed,
         "selections": evaluator.selections, "env_kwargs": dict(evaluator.env_kwargs)}
@@ -102,39 +101,15 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
     replay = ReplayBuffer(replay_size, obs_dim, act_dim, seed=int(replay_seed.generate_state(1)[0]))
     rows, evals, start = [], [], 0
     if checkpoint is not None and Path(checkpoint).exists():
-        state = _load(checkpoint, header)
-        if state["episode"] > episodes:
-            raise CheckpointError(f"{checkpoint}: holds {state['episode']} episodes, more than the "
-                                  f"{episodes} asked for; {RESTART}")
-        try:
-            agent.load_state_dict(state["agent"])
-            replay.load_state_dict(state["replay"])
-        except (ValueError, KeyError, RuntimeError) as err:
-            raise CheckpointError(f"{checkpoint}: does not fit this agent ({err}); {RESTART}") from err
-        rng.bit_generator.state = state["rng"]
-        torch.set_rng_state(state["torch_rng"])
-        env_rng = np.random.default_rng()
-        env_rng.bit_generator.state = state["env_rng"]
-        env.unwrapped.np_random = env_rng
-        rows, start = state["rows"], state["episode"]
-        # a shorter run's final evaluation is off the schedule of this longer one: redone at its end
-        evals = [e for e in state["evals"] if e["episode"] % eval_every == 0]
+        rows, evals, start = _resume(checkpoint, header, episodes, eval_every, agent, replay, rng, env)
 
     bar = progress if progress is not None else sys.stderr.isatty()
     began = time.perf_counter()
     for episode in tqdm(range(start, episodes), initial=start, total=episodes, disable=not bar, desc="train"):
         t0 = time.perf_counter()
-        obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
-        ret, length, done = 0.0, 0, False
-        while not done:
-            if episode < warmup_episodes:
-                action = rng.uniform(low, high).astype(np.float32)
-            else:
-                action = agent.act(obs[None], mode="explore")[0]
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            replay.add(obs, action, reward, next_obs, terminated, truncated)
-            obs, ret, length, done = next_obs, ret + float(reward), length + 1, terminated or truncated
-
+        random_actions = episode < warmup_episodes
+        ret, length, terminated = _collect_episode(env, agent, replay, rng, random_actions,
+                                                   seed=seed if episode == 0 else None)
         losses = {k: [] for k in LOSSES}
         done_updates = rows[-1]["updates"] if rows else 0
         if len(replay) >= min(batch_size, replay.capacity):
@@ -153,15 +128,63 @@ def run(env, agent, *, episodes, warmup_episodes, updates_per_episode, batch_siz
                           "wall_time": time.perf_counter() - t0,
                           "train_wall_time": sum(r["wall_time"] for r in rows)})
         if checkpoint is not None and ((episode + 1) % checkpoint_every == 0 or last):
-            agents.atomic_save(checkpoint, {
-                "header": header, "episode": episode + 1, "rows": rows, "evals": evals,
-                "agent": agent.state_dict(), "replay": replay.state_dict(),
-                "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
-                "env_rng": env.unwrapped.np_random.bit_generator.state})
+            _save_checkpoint(checkpoint, header, episode + 1, rows, evals, agent, replay, rng, env)
         if not bar and ((episode + 1) % log_every == 0 or last):
             print(_log_line(row, rows, evals, episodes, time.perf_counter() - began), flush=True)
     log = _to_dataset(rows)
     return log.merge(_evals_dataset(evals, evaluator.selections)) if evaluator is not None else log
+
+
+def _collect_episode(env, agent, replay, rng, random_actions: bool, seed=None):
+    """One episode into `replay`, acting uniformly at random (warm-up) or with the agent's
+    exploration; `seed` seeds the env (the first episode; None continues its stream). Returns
+    (return, length, terminated)."""
+    low, high = env.action_space.low, env.action_space.high
+    obs, _ = env.reset(seed=seed)
+    ret, length, done = 0.0, 0, False
+    while not done:
+        if random_actions:
+            action = rng.uniform(low, high).astype(np.float32)
+        else:
+            action = agent.act(obs[None], mode="explore")[0]
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        replay.add(obs, action, reward, next_obs, terminated, truncated)
+        obs, ret, length, done = next_obs, ret + float(reward), length + 1, terminated or truncated
+    return ret, length, terminated
+
+
+def _save_checkpoint(path, header, episodes_done, rows, evals, agent, replay, rng, env) -> None:
+    """Everything the run needs to continue after `episodes_done` episodes, written atomically:
+    its log, the agent and the replay (each with its own generator), and the random streams of
+    the warm-up actions, torch and the env."""
+    agents.atomic_save(path, {
+        "header": header, "episode": episodes_done, "rows": rows, "evals": evals,
+        "agent": agent.state_dict(), "replay": replay.state_dict(),
+        "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+        "env_rng": env.unwrapped.np_random.bit_generator.state})
+
+
+def _resume(path, header, episodes, eval_every, agent, replay, rng, env):
+    """Restore the agent, the replay and the random streams from the checkpoint at `path` in
+    place; returns its (rows, evals, episodes done). Raises CheckpointError if it is another
+    run's, holds more than `episodes` or does not fit this agent."""
+    state = _load(path, header)
+    if state["episode"] > episodes:
+        raise CheckpointError(f"{path}: holds {state['episode']} episodes, more than the "
+                              f"{episodes} asked for; {RESTART}")
+    try:
+        agent.load_state_dict(state["agent"])
+        replay.load_state_dict(state["replay"])
+    except (ValueError, KeyError, RuntimeError) as err:
+        raise CheckpointError(f"{path}: does not fit this agent ({err}); {RESTART}") from err
+    rng.bit_generator.state = state["rng"]
+    torch.set_rng_state(state["torch_rng"])
+    env_rng = np.random.default_rng()
+    env_rng.bit_generator.state = state["env_rng"]
+    env.unwrapped.np_random = env_rng
+    # a shorter run's final evaluation is off the schedule of this longer one: redone at its end
+    evals = [e for e in state["evals"] if e["episode"] % eval_every == 0]
+    return state["rows"], evals, state["episode"]
 
 
 def _episode_means(losses: dict) -> dict:
