@@ -73,9 +73,16 @@ def test_the_competence_table_states_the_cubes_return_ratio_and_seeds_beating_ze
     config = hc.load(scale="quick")
     rob = xr.load_dataset(ROOT / "results/quick/cubes/robustness.nc", engine="h5netcdf")
     block = reproduction.competence("quick")
-    for env, part in zip(("ks", "gyre"), block.split("\n\n")[1::2]):
-        rows = {r[0]: r[1:] for r in ([c.strip() for c in line.strip("|").split("|")]
-                                      for line in part.splitlines()[2:])}
+    tables = {}  # env -> its table's rows, read after the line "<ENV>, `quick`:"
+    for part in block.split("\n\n"):
+        lines = part.splitlines()
+        if lines[0].endswith(", `quick`:"):
+            env = {"KS": "ks", "gyre": "gyre"}[lines[0].split(",")[0]]
+        elif lines[0].startswith("| agent"):
+            tables[env] = {r[0]: r[1:] for r in ([c.strip() for c in line.strip("|").split("|")]
+                                                 for line in lines[2:])}
+    assert set(tables) == {"ks", "gyre"}
+    for env, rows in tables.items():
         at0 = rob["return"].sel(env=env, scenario="measurement", level=0.0)
         classical = float(at0.sel(algo="classical", selection="mean", seed=0).mean())
         zero = at0.sel(algo="zero", selection="mean", seed=0).mean("episode")

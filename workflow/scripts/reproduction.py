@@ -454,7 +454,7 @@ def verdicts() -> str:
     rows = []
     for key, claim, paper, _ in CLAIMS:
         cells = [f"{res[s][key].word}: {res[s][key].cell}" if res[s] else "no cubes" for s in SCALES]
-        rows.append([claim, paper, *cells, verdict(res["quick"].get(key), res["long"].get(key))])
+        rows.append([claim, paper, *cells, verdict(*(res[s].get(key) for s in SCALES))])
     return table(head, rows)
 
 
@@ -467,10 +467,8 @@ def reading() -> str:
     text = (f"Cells: a paired difference, mean [{100 * CONFIDENCE:.0f} % interval] k/N, with k of the N seeds "
             f"above zero on their own: above zero is the claim's way. ")
     if every:
-        text += (f"With N = {' or '.join(map(str, every))} an interval excludes zero only where every seed agrees, "
-                 f"which chance alone gives with probability {chance} (two-sided sign test): ")
-    else:
-        text += f"All N seeds agreeing happens by chance with probability {chance} (two-sided sign test): "
+        text += f"With N = {' or '.join(map(str, every))} an interval excludes zero only where every seed agrees. "
+    text += f"All N seeds agree by chance alone with probability {chance} (two-sided sign test): "
     return text + ("a resolved difference describes these seeds, not yet new training runs; an unresolved "
                    "one says these seeds do not settle it, not that there is no difference.\n")
 
@@ -485,10 +483,12 @@ def method() -> str:
     return (f"Intervals: {100 * CONFIDENCE:.0f} % percentile intervals of a stratified bootstrap "
             f"({RESAMPLES} resamples: seeds with replacement, then each drawn seed's episodes), over the "
             f"episode-by-episode difference where two things are compared. A difference is resolved where "
-            f"its interval excludes zero. A claim holds where every comparison it makes is resolved its "
-            f"way, is partly there where some are and none against, against where some are resolved "
-            f"against it and none for it. Divergence: a seed whose critic loss over the last tenth of "
-            f"training is above {DIVERGED:.0f} x its median over the first half.\n")
+            f"its interval excludes zero. The words of a claim: holds (every comparison it makes resolved "
+            f"its way), partly (some, and none against), mixed (some each way), against (some against it, "
+            f"none for it), not resolved (none resolved); seen / not seen in one seed (a point value "
+            f"without an interval: one seed's model on one case); not testable (one episode each, or "
+            f"nothing to compare: no agent affected). Divergence: a seed whose critic loss over the last "
+            f"tenth of training is above {DIVERGED:.0f} x its median over the first half.\n")
 
 
 def scales() -> str:
@@ -529,7 +529,7 @@ def competence(scale: str) -> str:
     r = run(scale)
     if not r.present:
         return f"`{scale}`: no cubes committed.\n"
-    out = []
+    out = [f"`{scale}`, at {pct(r.zero)} noise, {r.rob.sizes['episode']} full-length evaluation episodes per seed:\n"]
     for env in ENVS:
         classical = r.ret(env, "classical", r.zero)
         head = ["agent", "return [interval]", "median", "IQM", "x classical", "minus classical", "seeds above zero"]
@@ -553,7 +553,9 @@ def competence(scale: str) -> str:
 
 def training() -> str:
     """Tables 1 and 3: the paper's mean +- std beside each scale's mean [interval]."""
-    out = []
+    fractions = sorted({run(s).config["report"]["training_reward_last"] for s in SCALES if run(s).present})
+    out = [f"The mean return over the last {' / '.join(f'{100 * f:g} %' for f in fractions)} of each seed's "
+           f"training episodes, with its interval over seeds and those episodes.\n"]
     for env in ENVS:
         rows = [["paper (5 seeds, mean +- std)"] + [f"{m:.1f} +- {s:.1f}" for m, s in (PAPER["training"][env][a] for a in AGENTS)]]
         for s in SCALES:
@@ -592,7 +594,7 @@ def curves(scale: str) -> str:
                 need = "beyond 100x this run"
             else:
                 t = np.exp((target - icpt) / slope)
-                need = f"{t:,.0f} s ({t / secs[-1]:.1f}x this run)"
+                need = f"about {t:,.0f} s ({t / secs[-1]:.2f}x the last point's)"
             rows.append([label(algo), f"{secs[0]:,.0f} ... {secs[-1]:,.0f}", ", ".join(num(v, 0) for v in curve),
                          f"{num(curve[-1])} ({num(float(ret.isel(eval_point=-1).std()))})", need])
         out.append(f"{ENV_NAME[env]}, `{scale}` (classical control {num(classical)} on these episodes, so "
@@ -631,6 +633,9 @@ def robustness(scale: str) -> str:
     levels = r.rob["level"].values
     for env in ENVS:
         rows = [[label(a)] + [num(np.nanmean(r.ret(env, a, [float(v)])), 0) for v in levels] for a in (*AGENTS, "zero", "classical")]
+        if env == ENVS[0]:
+            out.append(f"`{scale}`: the change is each episode's return at {pct(r.high)} minus the same "
+                       f"episode's at {pct(r.zero)}.\n")
         out.append(table([f"{ENV_NAME[env]}, measurement, `{scale}`"] + [f"{100 * v:.0f} %" for v in levels], rows))
         rows = [[label(a)] + [Comparison.of("", r.drop(env, a, sc), 0.0).text() for sc in SCENARIOS] for a in AGENTS]
         out.append(table([f"{ENV_NAME[env]}, change 0 to {pct(r.high)}, `{scale}`"] + list(SCENARIOS), rows))
