@@ -51,8 +51,6 @@ KNOWN = {
     "eval_updates": ("agent updates done at the evaluation", "1"),
     "eval_wall_time": ("wall-clock time of the evaluation", "s"),
     "eval_train_wall_time": ("wall-clock training time (episodes' collection and updates) before the evaluation", "s"),
-    "y": ("KS field y(x, t)", "1"),
-    "state": ("physical state of the environment", "1"),
     "sensors": ("observed sensor values", "1"),
     "obs": ("observation seen by the agent", "1"),
     "action": ("action", "1"),

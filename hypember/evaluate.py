@@ -130,10 +130,11 @@ def rollout(agent, env_name, env_kwargs, *, reset_seed, options, measurement, mi
         done = bool(terminated[0] or truncated[0])
 
     rewards = np.array(rows["reward"])
-    state_var = venv.core.state_variable
+    spec = venv.core
+    state_name, state_dims = spec.state_variable
     data = {"return": rewards.sum(), "length": len(rewards)}
     if "state" in record:
-        data[state_var[0]] = (state_var[1], np.array(rows["state"]))
+        data[state_name] = (state_dims, np.array(rows["state"]), {"long_name": spec.state_long_name})
     if "obs" in record:
         data["obs"] = (("step", "obs_dim"), np.array(rows["obs"]))
     if "action" in record:
@@ -144,5 +145,5 @@ def rollout(agent, env_name, env_kwargs, *, reset_seed, options, measurement, mi
         data |= {"q_mean": ("step", np.array(rows["q_mean"])), "q_std": ("step", np.array(rows["q_std"]))}
     coords = {"step": np.arange(len(rewards))}
     if "state" in record:
-        coords |= venv.core.state_coords()
+        coords |= spec.state_coords()
     return xr.Dataset(data, coords=coords)

@@ -1,9 +1,10 @@
 """What the figure notebooks and the reproduction report share: display names, the paper's order,
 the reference controllers' style, the training reward, curves with intervals on an axis that an
-off-scale agent or a far reference does not set, the plot style and saving. Importing it needs
-neither torch nor an environment."""
+off-scale agent or a far reference does not set, each environment's fixed-case figures (through
+its spec), the plot style and saving. Importing it needs neither torch nor an environment."""
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -246,6 +247,16 @@ def _mark_edges(ax, x, y, low, high, colour, most: int = 12) -> None:
         where = where[np.linspace(0, where.size - 1, min(most, where.size)).astype(int)]
         ax.plot(np.asarray(x)[where], np.full(len(where), edge), symbol, color=colour, ms=6,
                 clip_on=False, zorder=5)
+
+
+def plot_cases(spec, ds, case: dict, env_kwargs: dict, save) -> None:
+    """Draw an environment's fixed-case figures from its case cube `ds` with the function that its
+    spec (an EnvSpec class) names in `case_plot` ('module:function'; "" draws nothing);
+    `save(fig, name)` writes each of the spec's `case_figures`."""
+    if not spec.case_plot:
+        return
+    module, _, function = spec.case_plot.partition(":")
+    getattr(importlib.import_module(module), function)(ds, case, env_kwargs, save)
 
 
 def palette(names) -> dict:

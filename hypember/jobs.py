@@ -14,7 +14,7 @@ from pathlib import Path
 import gymnasium as gym
 import xarray as xr
 
-from hypember import agents, controllers, cube, evaluate, train
+from hypember import agents, controllers, cube, evaluate, selections, train
 from hypember import config as hc
 from hypember import envs
 from hypember.envs import constructor_args, make_vec, vec_class
@@ -83,7 +83,7 @@ def sweep(job: dict, model, output) -> xr.Dataset:
 
 def case(job: dict, model, output) -> xr.Dataset:
     """One agent on the fixed case of one env under every condition (and, for an ensemble, the
-    env's `case_map`: the gyre's Q map)."""
+    Q over the env's `case_map`: the gyre's domain)."""
     agent = policy(job, model)
     reset = dict(job["reset"])
     reset_seed = reset.pop("seed")
@@ -98,12 +98,26 @@ def case(job: dict, model, output) -> xr.Dataset:
     names = list(job["conditions"])
     ds = xr.concat([run_case(*job["conditions"][c]) for c in names], dim="condition", join="outer")
     ds = ds.assign_coords(condition=names)
-    qmap = vec_class(job["env"]).case_map(agent, job) if job["ensemble"] else None
-    if qmap is not None:  # Fig. 14: Q mean / std over the gyre's domain
-        ds = ds.merge(qmap.rename({"x": "map_x", "y": "map_y", **{v: f"map_{v}" for v in qmap.data_vars}}))
+    points = vec_class(job["env"]).case_map(job) if job["ensemble"] else None
+    if points is not None:  # Fig. 14: Q mean / std over the gyre's domain
+        ds = ds.merge(q_map(agent, points))
     ds = ds.expand_dims(algo=[job["algo"]])
     cube.write(ds, output, config=job, title=f"hypember fixed case ({job['env']})")
     return ds
+
+
+def q_map(agent, points: envs.CaseMap, selection: str = selections.MEAN) -> xr.Dataset:
+    """An ensemble's Q mean / std over its critics of the action it selects at each point of an
+    env's case map: map_q_mean and map_q_std over (q_level, map_y, map_x)."""
+    maps = []
+    for obs in points.obs:  # one grid per level, (y, x, obs_dim)
+        flat = obs.reshape(-1, obs.shape[-1])
+        q = agent.q_values(flat, agent.act(flat, **selections.act_kwargs(selection)))
+        q = q.reshape(-1, *obs.shape[:-1])  # (members, y, x)
+        maps.append(xr.Dataset({"map_q_mean": (("map_y", "map_x"), q.mean(0)),
+                                "map_q_std": (("map_y", "map_x"), q.std(0))},
+                               coords={"map_x": points.x, "map_y": points.y, "t": float(points.t)}))
+    return xr.concat(maps, dim="q_level").assign_coords(q_level=points.levels)
 
 
 def preflight(config: dict) -> None:

@@ -9,9 +9,9 @@ import xarray as xr
 import yaml
 
 import hypember  # noqa: F401  (registers the envs)
-from hypember import agents, evaluate, selections
+from hypember import agents, evaluate, jobs, selections
 from hypember.envs import make_vec
-from hypember.envs.gyre import q_map
+from hypember.envs.gyre import GyreVecEnv
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
@@ -145,10 +145,16 @@ def test_rollout_ks_field():
 
 
 def test_q_map(gyre_agent):
-    kw = dict(mu=(0.19, 0.85), target=(1.09, 0.13), t=3.0, noise_seed=7, grid=5)
-    ds = q_map(gyre_agent, GYRE, measurement=0.0, **kw)
-    assert ds.q_mean.dims == ("y", "x") and ds.q_mean.shape == (5, 9)
-    assert float(ds.x[-1]) == 2.0 and float(ds.y[-1]) == 1.0 and (ds.q_std >= 0).all()
-    noisy = q_map(gyre_agent, GYRE, measurement=0.4, **kw)
-    assert not np.allclose(noisy.q_mean, ds.q_mean)
-    xr.testing.assert_identical(noisy, q_map(gyre_agent, GYRE, measurement=0.4, **kw))
+    """The gyre's case map: its observations over the domain, one grid per level; the cases job's
+    Q mean / std of the agent there."""
+    job = {"reset": CASE, "env_kwargs": GYRE, "noise_seed": 7, "q_grid": 5, "q_levels": [0.0, 0.4]}
+    points = GyreVecEnv.case_map(job)
+    assert points.obs.shape == (2, 5, 9, 5) and points.obs.dtype == np.float32
+    np.testing.assert_array_equal(points.obs[:, :, :, 3:], np.broadcast_to(np.float32(CASE["mu"]), (2, 5, 9, 2)))
+    ds = jobs.q_map(gyre_agent, points)
+    assert ds.map_q_mean.dims == ("q_level", "map_y", "map_x") and ds.map_q_mean.shape == (2, 5, 9)
+    assert float(ds.map_x[-1]) == 2.0 and float(ds.map_y[-1]) == 1.0 and (ds.map_q_std >= 0).all()
+    clean, noisy = ds.map_q_mean.sel(q_level=0.0), ds.map_q_mean.sel(q_level=0.4)
+    assert not np.allclose(noisy, clean)
+    xr.testing.assert_identical(ds, jobs.q_map(gyre_agent, GyreVecEnv.case_map(job)))
+    assert GyreVecEnv.case_map({k: v for k, v in job.items() if k != "q_grid"}) is None

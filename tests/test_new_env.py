@@ -2,8 +2,8 @@
 
 The damped oscillator x'' + c x' + k x = u, whose stiffness k is the parameter mu: the class below
 is the whole environment (its spec: pinned episodes, measurement noise, misspecification of the
-observed k as KS's, a PD controller as its classical reference, its fixed-case figure), and config.yaml
-entries name it. Nothing in hypember or the workflow knows it; the pipeline trains, sweeps, merges
+observed k as KS's, a PD controller as its classical reference, the name of its fixed-case figure's
+function, defined beside it), and config.yaml entries name it. Nothing in hypember or the workflow knows it; the pipeline trains, sweeps, merges
 and draws it. The class is importable by the pipeline's jobs through PYTHONPATH (this folder).
 """
 from __future__ import annotations
@@ -25,6 +25,7 @@ class OscillatorVecEnv(ObservedMuMisspecification, EnvSpec):
 
     name, gym_id, label = "osc", "hypember-test/Oscillator-v0", "damped oscillator"
     classical_settings = ("gain",)
+    case_plot = f"{__name__}:plot_oscillator_cases"  # the drawing lives outside the class
 
     def __init__(self, num_envs: int = 1, *, dt=0.05, damping=0.1, max_steps=200, k_range=(0.5, 2.0)):
         self.num_envs, self.dt, self.damping, self.max_steps = int(num_envs), dt, damping, int(max_steps)
@@ -80,19 +81,20 @@ class OscillatorVecEnv(ObservedMuMisspecification, EnvSpec):
     def case_figures(algos):
         return ["osc_cases"]
 
-    @staticmethod
-    def plot_cases(ds, case, env_kwargs, save):
-        import matplotlib.pyplot as plt
 
-        conditions = ds["condition"].values
-        fig, axes = plt.subplots(1, len(conditions), figsize=(3 * len(conditions), 2.5), squeeze=False)
-        for ax, condition in zip(axes[0], conditions):
-            for algo in ds["algo"].values:
-                c = ds.sel(algo=algo, condition=condition).dropna("step", how="all")
-                ax.plot(c["step"], c["state"].sel(component="x"), label=str(algo))
-            ax.set(title=str(condition), xlabel="step")
-        axes[0, 0].legend(fontsize=6)
-        save(fig, "osc_cases")
+def plot_oscillator_cases(ds, case, env_kwargs, save):
+    """The fixed case's figure that the class names (`case_plot`): x over the steps per condition."""
+    import matplotlib.pyplot as plt
+
+    conditions = ds["condition"].values
+    fig, axes = plt.subplots(1, len(conditions), figsize=(3 * len(conditions), 2.5), squeeze=False)
+    for ax, condition in zip(axes[0], conditions):
+        for algo in ds["algo"].values:
+            c = ds.sel(algo=algo, condition=condition).dropna("step", how="all")
+            ax.plot(c["step"], c["state"].sel(component="x"), label=str(algo))
+        ax.set(title=str(condition), xlabel="step")
+    axes[0, 0].legend(fontsize=6)
+    save(fig, "osc_cases")
 
 
 CLASS = f"{__name__}:OscillatorVecEnv"

@@ -4,10 +4,11 @@ paper, forced Kuramoto-Sivashinsky (``ks``) and double-gyre navigation (``gyre``
 An environment is one batched class (n episodes in lockstep, arrays in and out) that subclasses
 ``EnvSpec`` and declares, in its own module, everything the pipeline needs: its name, gymnasium
 id and label, its pinned episodes, its measurement and misspecification hooks, the state it
-records, its success metric, its classical controller and its fixed-case plot. The gymnasium
-single env is an n = 1 view over it (``BatchView``), so the physics exists once. Environments are
-known by name: the two built in, and any class that config.yaml's ``envs.<name>.class`` names
-(``register``).
+records, its success metric, its classical controller, and its fixed case's figures by name (the
+drawing is plotting code's, ``hypember.case_plots``: this package imports none) and Q-map points.
+The gymnasium single env is an n = 1 view over it (``BatchView``), so the physics exists once.
+Environments are known by name: the two built in, and any class that config.yaml's
+``envs.<name>.class`` names (``register``).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import functools
 import importlib
 import inspect
 import numbers
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -64,10 +66,12 @@ class EnvSpec(gym.vector.VectorEnv):
     gym_id: str = ""            # gymnasium id of its single env (registered with the class)
     label: str = ""             # display name in figures and tables
     state_variable = ("state", ("step", "component"))  # the recorded state's name and dims
+    state_long_name = "physical state of the environment"  # its CF long_name in the cubes
     success: bool = False       # termination means the goal was reached: record `success`
     final_info: tuple = ()      # info keys recorded at each episode's end as final_<key>
     classical_settings: tuple = ()  # keys of the classical controller's settings (config.yaml)
     case_reset_keys: tuple = ()  # reset options a fixed case must pin (what its figure draws)
+    case_plot: str = ""  # 'module:function' that draws its fixed case (hypember.figures.plot_cases)
 
     def reset(self, *, seed=None, options=None):
         """Seed (when given) and draw the n episodes: ``reset_from`` with this env's generator."""
@@ -105,7 +109,7 @@ class EnvSpec(gym.vector.VectorEnv):
         """The observation with measurement noise at `level` (a fraction)."""
         raise NotImplementedError
 
-    # ---- the reference controller and the fixed-case figure
+    # ---- the reference controller and the fixed case's figures and Q map
     @staticmethod
     def classical(obs: np.ndarray, **settings) -> np.ndarray:
         """The controller an engineer would write first: obs (n, obs_dim) -> actions (n, act_dim)."""
@@ -113,17 +117,25 @@ class EnvSpec(gym.vector.VectorEnv):
 
     @staticmethod
     def case_figures(algos: list[str]) -> list[str]:
-        """File names (without .png) that `plot_cases` writes for these agents."""
+        """File names (without .png) that the `case_plot` function writes for these agents."""
         return []
 
     @staticmethod
-    def plot_cases(ds, case: dict, env_kwargs: dict, save) -> None:
-        """Draw the fixed case's figures from its cube `ds`; `save(fig, name)` writes one."""
-
-    @staticmethod
-    def case_map(agent, job: dict):
-        """An extra map of an ensemble's fixed case (a Dataset over x, y), or None (default)."""
+    def case_map(job: dict) -> "CaseMap | None":
+        """The observations over which the cases job maps an ensemble's Q on the fixed case (the
+        case job's slice `job`), or None (default: no map)."""
         return None
+
+
+class CaseMap(NamedTuple):
+    """Observations on a grid of points (x, y) at time t, one grid per q_level: obs
+    (q_level, y, x, obs_dim) float32. The cases job records the ensemble's Q mean / std there."""
+
+    levels: list
+    x: np.ndarray
+    y: np.ndarray
+    t: float
+    obs: np.ndarray
 
 
 class ObservedMuMisspecification:

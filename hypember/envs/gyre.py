@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, EnvSpec, check, check_kinds
+from hypember.envs import BatchView, CaseMap, EnvSpec, check, check_kinds
 
 OBS_SCALE_XY = (2.0, 1.0)  # domain extent in x and y: the scale of the [dx, dy] measurement noise
 BETA_SCALE = 0.45  # scale of the beta misspecification noise (the code's beta span)
@@ -72,6 +72,7 @@ class GyreVecEnv(EnvSpec):
     name, gym_id, label = "gyre", "hypember/DoubleGyre-v0", "double gyre"
     success, final_info = True, ("distance",)
     case_reset_keys = ("mu", "start", "target")
+    case_plot = "hypember.case_plots:gyre_cases"
 
     def __init__(self, num_envs: int = 1, *, A=0.1, dt=0.1, max_speed=0.4, max_steps=801,
                  target_radius_sq=0.005, action_cost=0.4, beta_range=(0.1, 0.4),
@@ -195,58 +196,31 @@ class GyreVecEnv(EnvSpec):
         return ["gyre_cases"]
 
     @staticmethod
-    def plot_cases(ds, case, env_kwargs, save):
-        """Every agent's path and the classical one (dashed) over the flow at t = 0, one panel per
-        condition (Fig. 13); zero action is left out (its path is the flow's drift alone)."""
-        import matplotlib.pyplot as plt
-
-        from hypember.figures import REFERENCE_STYLES, agents, label
-
-        conditions = ds["condition"].values
-        paths = agents(ds) + [r for r in ("classical",) if r in ds["algo"].values]
-        X, Y = np.meshgrid(np.linspace(0, 2, 21), np.linspace(0, 1, 11))
-        U, V = velocity(X, Y, 0.0, *case["mu"], A=env_kwargs["A"])
-        fig, axes = plt.subplots(1, len(conditions), figsize=(4 * len(conditions), 2.6), squeeze=False)
-        for ax, condition in zip(axes[0], conditions):
-            ax.quiver(X, Y, U, V, color="0.75", scale=8)
-            ax.plot(*case["start"], "b*", ms=10)
-            ax.plot(*case["target"], "r*", ms=10)
-            for algo in paths:
-                c = ds.sel(algo=algo, condition=condition).dropna("step", how="all")
-                ax.plot(c["state"].sel(component="x"), c["state"].sel(component="y"), label=label(algo),
-                        **REFERENCE_STYLES.get(algo, {}))
-            ax.set(xlim=(0, 2), ylim=(0, 1), title=condition, aspect="equal")
-        fig.legend(*axes[0][0].get_legend_handles_labels(), loc="upper center",
-                   bbox_to_anchor=(0.5, 0.02), ncol=len(paths), fontsize=7, frameon=False)
-        save(fig, "gyre_cases")
-
-    @staticmethod
-    def case_map(agent, job):
-        """An ensemble's Q mean / std over the domain at the fixed case's levels (Fig. 14), or None."""
+    def case_map(job):
+        """Where an ensemble's Q is mapped on the fixed case (Fig. 14): the particle's observations
+        over the domain at t = 0, one grid per q_level (`q_grid` points per unit length); None
+        when the case has no `q_grid`."""
         if "q_grid" not in job:
             return None
-        import xarray as xr
-
         reset = job["reset"]
-        maps = [q_map(agent, job["env_kwargs"], mu=reset["mu"], target=reset["target"], t=0.0,
-                      measurement=p, noise_seed=job["noise_seed"], grid=job["q_grid"])
-                for p in job["q_levels"]]
-        return xr.concat(maps, dim="q_level").assign_coords(q_level=job["q_levels"])
+        xs, ys = domain_grid(job["q_grid"])
+        obs = [observations_over(xs, ys, job["env_kwargs"], mu=reset["mu"], target=reset["target"],
+                                 t=0.0, measurement=p, noise_seed=job["noise_seed"])
+               for p in job["q_levels"]]
+        return CaseMap(levels=job["q_levels"], x=xs, y=ys, t=0.0, obs=np.stack(obs))
 
 
-def q_map(agent, env_kwargs, *, mu, target, t, measurement, noise_seed, grid, selection="mean"):
-    """Ensemble Q mean / std of the selected action over particle positions in [0, 2] x [0, 1]
-    (`grid` points per unit length) at time t, for the gyre with parameters mu and this target.
+def domain_grid(grid: int) -> tuple[np.ndarray, np.ndarray]:
+    """x and y of a grid over the domain [0, 2] x [0, 1] with `grid` points per unit length."""
+    return np.linspace(0.0, 2.0, 2 * (grid - 1) + 1), np.linspace(0.0, 1.0, grid)
 
-    The observation is the env's [x_ref - x, y_ref - y, zeta, beta, omega] with the measurement
-    scenario's noise N(0, (measurement * [2, 1, pi^2 A])^2) on its first three entries.
-    """
-    import xarray as xr
 
-    from hypember.selections import act_kwargs
-
+def observations_over(xs, ys, env_kwargs, *, mu, target, t, measurement, noise_seed) -> np.ndarray:
+    """The observations (len(ys), len(xs), 5) float32 of particles at every point (x, y) at time t,
+    for the gyre with parameters mu and this target: the env's [x_ref - x, y_ref - y, zeta, beta,
+    omega] with the measurement scenario's noise N(0, (measurement * [2, 1, pi^2 A])^2) on its
+    first three entries (drawn from `noise_seed`)."""
     A = GyreVecEnv(1, **env_kwargs).A
-    xs, ys = np.linspace(0.0, 2.0, 2 * (grid - 1) + 1), np.linspace(0.0, 1.0, grid)
     X, Y = np.meshgrid(xs, ys)  # (ny, nx)
     x, y = X.ravel(), Y.ravel()
     beta, omega = mu
@@ -254,10 +228,7 @@ def q_map(agent, env_kwargs, *, mu, target, t, measurement, noise_seed, grid, se
                            np.full_like(x, beta), np.full_like(x, omega)])
     noise = np.random.default_rng(noise_seed).standard_normal((x.size, 3))
     obs[:, :3] += noise * measurement * obs_scale(A)
-    obs = obs.astype(np.float32)
-    q = agent.q_values(obs, agent.act(obs, **act_kwargs(selection))).reshape(-1, *X.shape)
-    return xr.Dataset({"q_mean": (("y", "x"), q.mean(0)), "q_std": (("y", "x"), q.std(0))},
-                      coords={"x": xs, "y": ys, "t": float(t)})
+    return obs.astype(np.float32).reshape(*X.shape, -1)
 
 
 class GyreEnv(BatchView):

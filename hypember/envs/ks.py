@@ -124,7 +124,9 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
     metadata = {"autoreset_mode": AutoresetMode.DISABLED}
     name, gym_id, label = "ks", "hypember/KS-v0", "Kuramoto-Sivashinsky"
     state_variable = ("y", ("step", "x"))
+    state_long_name = "KS field y(x, t)"
     classical_settings = ("gain",)
+    case_plot = "hypember.case_plots:ks_cases"
 
     def __init__(self, num_envs: int = 1, *, L=22.0, n_grid=64, dt=0.1, substeps=15, frameskip=2,
                  burn_in=100.0, max_steps=999, n_actuators=8, actuator_width=0.8, ic_amplitude=0.5,
@@ -257,41 +259,6 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
     @staticmethod
     def case_figures(algos):
         return [f"ks_case_{algo}" for algo in algos]
-
-    @staticmethod
-    def plot_cases(ds, case, env_kwargs, save):
-        """Per agent (the references' fields are not figures): the field, the sensors, the actions
-        and |y| over the RL steps, one column per condition (Figs. 6-8)."""
-        import matplotlib.pyplot as plt
-
-        from hypember.figures import agents, label
-
-        for algo in agents(ds):
-            c_all = ds.sel(algo=algo)
-            conditions = c_all["condition"].values
-            fig, axes = plt.subplots(4, len(conditions), figsize=(3.2 * len(conditions), 8),
-                                     squeeze=False, sharex=True, sharey="row")
-            for j, condition in enumerate(conditions):
-                c = c_all.sel(condition=condition).dropna("step", how="all")
-                t = c["step"].values
-                field = axes[0, j].pcolormesh(t, c["x"], c["y"].T, cmap="RdBu_r", vmin=-3, vmax=3,
-                                              shading="auto")
-                axes[1, j].plot(t, c["obs"].isel(obs_dim=slice(0, -1)))  # the sensors: all but mu
-                axes[2, j].plot(t, c["action"])
-                error = axes[3, j].pcolormesh(t, c["x"], abs(c["y"]).T, cmap="magma", vmin=0, vmax=3,
-                                              shading="auto")
-                axes[0, j].set_title(condition)
-            for i, name in enumerate(["x", "sensors", "actions", "x"]):
-                axes[i, 0].set_ylabel(name)
-            # one colour scale per field row (the same limits in every column), beside the last;
-            # its arrows: values beyond the limits are drawn at them
-            for row, mesh, name, extend in ((0, field, "y(x, t)", "both"),
-                                            (3, error, "|error| = |y(x, t)|", "max")):
-                fig.colorbar(mesh, cax=axes[row, -1].inset_axes([1.04, 0.0, 0.04, 1.0]), label=name,
-                             extend=extend)
-            axes[-1, 0].set_xlabel("RL step")
-            fig.suptitle(f"{label(algo)} on the KS case")
-            save(fig, f"ks_case_{algo}")
 
 
 class KSEnv(BatchView):
