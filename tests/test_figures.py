@@ -99,3 +99,40 @@ def test_a_reference_far_beyond_every_agent_is_off_scale_and_labelled_with_its_v
     # an agent as bad as the far reference is off scale too: the far reference anchors nothing
     failed = curves[:5] + [figures.Curve("f", x, np.full(8, -2200.0))] + curves[5:]
     assert figures.axis_limits(failed, tail=0.5)[2] == ["f", "zero action"]
+
+
+def test_the_environments_import_no_plotting_code():
+    """Physics modules hold no drawing: no import of matplotlib, seaborn or hypember's plotting
+    modules anywhere under hypember/envs/, at module level or inside a function."""
+    import ast
+    from pathlib import Path
+
+    plotting = ("matplotlib", "seaborn", "hypember.figures", "hypember.case_plots")
+    for path in (Path(figures.__file__).parent / "envs").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not [n for n in names if n.startswith(plotting)], f"{path.name}:{node.lineno}"
+
+
+def test_plot_cases_draws_what_the_spec_names():
+    from hypember.envs import vec_class
+
+    class Silent:
+        case_plot = ""
+
+    figures.plot_cases(Silent, None, {}, {}, save=None)  # draws nothing, saves nothing
+    drawn = []
+
+    class Named:
+        case_plot = f"{__name__}:_record_case_plot"
+
+    figures.plot_cases(Named, "cube", {"mu": 1}, {}, lambda fig, name: drawn.append(name))
+    assert drawn == ["recorded"]
+    assert {vec_class(e).case_plot for e in ("ks", "gyre")} == {
+        "hypember.case_plots:ks_cases", "hypember.case_plots:gyre_cases"}
+
+
+def _record_case_plot(ds, case, env_kwargs, save):
+    assert (ds, case) == ("cube", {"mu": 1})
+    save(None, "recorded")
