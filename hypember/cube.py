@@ -32,6 +32,9 @@ PROVENANCE = ("source", "hypember_version", "git_commit", "torch_version", "nump
               "config_hash", "scale", "device", "precision", "compile", "cpu_model", "cpu_capability",
               "cpu_matrix_units", "torch_threads", "wall_time_s")
 ORDER = ("env", "algo", "seed", "scenario", "level", "selection", "episode", "step", "x")
+# What each job recorded of its code and machine, kept per job in a merged cube (whose attributes
+# are the merge job's own): one cube's jobs may span sittings, commits and CPUs.
+JOB_PROVENANCE = ("git_commit", "cpu_model", "cpu_capability", "torch_threads", "precision")
 
 # long_name and units (CF: "1" for dimensionless quantities and counts) of known variables.
 KNOWN = {
@@ -58,6 +61,7 @@ KNOWN = {
     "reward": ("reward", "1"),
     "q_mean": ("ensemble mean of Q of the chosen action", "1"),
     "q_std": ("ensemble standard deviation of Q of the chosen action", "1"),
+    **{f"job_{k}": (f"{k} recorded by the job that made this entry", None) for k in JOB_PROVENANCE},
     "mu": ("system parameter", "1"),
     "env": ("environment", ""),
     "algo": ("algorithm", ""),
@@ -232,11 +236,17 @@ def merge(paths) -> xr.Dataset:
     `combine_by_coords` concatenates only along the identity dimensions: runs of different lengths
     or TD3 agents that only have the `mean` selection become NaN where they have no entry.
     """
-    dsets = [one for p in paths for one in _split_labels(_label_dims(read(p)))]
+    dsets = [one for p in paths for one in _split_labels(_label_dims(_job_provenance(read(p))))]
     if not dsets:
         raise ValueError("merge: no files given")
     dims = set().union(*(d.dims for d in dsets))
     dsets = xr.align(*dsets, join="outer", exclude=[d for d in dims if d in IDENTITY])
     cube = xr.combine_by_coords(dsets, join="outer", compat="no_conflicts", coords="different",
                                 data_vars="all", combine_attrs="drop_conflicts")
+    cube = cube.assign({f"job_{k}": cube[f"job_{k}"].fillna("").astype(str) for k in JOB_PROVENANCE})
     return cube.transpose(*[d for d in ORDER if d in cube.dims], ...)
+
+
+def _job_provenance(ds: xr.Dataset) -> xr.Dataset:
+    """A per-job file's provenance attributes as variables, which the merge keeps per job."""
+    return ds.assign({f"job_{k}": str(ds.attrs.get(k, "")) for k in JOB_PROVENANCE})

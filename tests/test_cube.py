@@ -94,6 +94,21 @@ def test_merge_training_cube(tmp_path):
     assert json.loads(out.attrs["config"]) == CONFIG and "wall_time_s" not in out.attrs
 
 
+def test_a_merged_cube_keeps_each_jobs_commit_and_cpu(tmp_path):
+    """A run in parts: the jobs of one cube may come from other commits and machines."""
+    paths = []
+    for seed, (commit, cpu) in enumerate([("aaa", "CPU one"), ("bbb", "CPU two")]):
+        path = cube.write(training_log("gyre", "td3", seed, 3), tmp_path / f"seed{seed}.nc")
+        ds = cube.read(path)
+        ds.attrs.update(git_commit=commit, cpu_model=cpu)
+        ds.to_netcdf(path, engine=cube.ENGINE)
+        paths.append(path)
+    out = cube.read(cube.write(cube.merge(paths), tmp_path / "training.nc"))
+    assert out["job_git_commit"].sel(env="gyre", algo="td3").values.tolist() == ["aaa", "bbb"]
+    assert out["job_cpu_model"].sel(seed=1).item() == "CPU two"
+    assert out.attrs["git_commit"] == cube.git_commit()  # the merge job's own
+
+
 def test_merge_robustness_cube(tmp_path):
     paths = []
     for algo, selections in (("td3", ["mean"]), ("hypember", ["mean", "ua_0.0", "ua_0.25"])):
