@@ -72,7 +72,7 @@ agent_defaults:
   policy_delay: 2     # TD3 family: actor and target updates every 2nd; the sunrise family overrides it
   # null: the networks see the raw observation (the paper). c > 0: they see c tanh(o / c), which
   # bounds what a critic meets outside the visited states (the gyre's particle may leave the box,
-  # where the hypernetwork critics extrapolate like a polynomial: REPRODUCTION.md, The long scale).
+  # where the hypernetwork critics extrapolate like a polynomial: docs/studies.md#obs_squash).
   obs_squash: null
 
 algorithms:
@@ -196,7 +196,7 @@ scales:
       updates_per_episode: {ks: 25, gyre: 100}
       eval_every: {ks: 25, gyre: 20}
     algorithms:
-      # Exploration, measured by benchmarks/study_budget.py (README, "What quick overrides"): the TD3
+      # Exploration, measured by benchmarks/study_budget.py (docs/pipeline.md, "What each scale overrides"): the TD3
       # family explores with N(0, 0.3) (paper 0.1) and the ensembles' entropy coefficients learn at
       # 1e-3 (paper 1e-4), which took KS after 4,975 updates from about -1,000 to -80..-290.
       # Compute, for the hour: ensembles of 3 (paper 5; 0.6x the cost, KS returns within one
@@ -215,8 +215,9 @@ scales:
     # quick's episodes x3 on KS and, on the gyre, the budget at which the agents' studies became
     # competent (925 episodes: 5 warm-up + 920 x 100 updates, benchmarks/results/
     # study_budget_gyre_92k*.md). There the hypernetwork critics diverge after escapes from the
-    # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in the
-    # runs known to diverge (docs/studies.md). About 13 h on 2 cores: run in parts (docs/pipeline.md).
+    # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in two
+    # runs, not in long's HypEMBER seed 0 (docs/studies.md#obs_squash: HypEMBER's setting is open).
+    # About 13 h on 2 cores (an estimate): run in parts (docs/pipeline.md#a-run-in-parts).
     base: quick
     training:
       seeds: [0, 1, 2, 3, 4]

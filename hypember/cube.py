@@ -236,7 +236,7 @@ def merge(paths) -> xr.Dataset:
     `combine_by_coords` concatenates only along the identity dimensions: runs of different lengths
     or TD3 agents that only have the `mean` selection become NaN where they have no entry.
     """
-    dsets = [one for p in paths for one in _split_labels(_label_dims(_job_provenance(read(p))))]
+    dsets = [one for p in paths for one in _split_labels(_job_provenance(_label_dims(read(p))))]
     if not dsets:
         raise ValueError("merge: no files given")
     dims = set().union(*(d.dims for d in dsets))
@@ -248,5 +248,9 @@ def merge(paths) -> xr.Dataset:
 
 
 def _job_provenance(ds: xr.Dataset) -> xr.Dataset:
-    """A per-job file's provenance attributes as variables, which the merge keeps per job."""
-    return ds.assign({f"job_{k}": str(ds.attrs.get(k, "")) for k in JOB_PROVENANCE})
+    """A per-job file's provenance attributes as variables over its identity dimensions (a file
+    that stands for several seeds stands for them with one provenance), which the merge keeps."""
+    dims = [d for d in IDENTITY if d in ds.dims]
+    shape = [ds.sizes[d] for d in dims]
+    return ds.assign({f"job_{k}": (dims, np.full(shape, str(ds.attrs.get(k, "")), dtype=object))
+                      for k in JOB_PROVENANCE})

@@ -155,9 +155,14 @@ def commit_run(source: Path, repo: Path, keep) -> list[str]:
                     dest.parent.mkdir(parents=True, exist_ok=True)
                     shutil.copy2(src, dest)
             done.append(path)
-    git(repo, "add", "--force", "--all")
-    git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "--quiet", "-m", "a sitting")
+    records = [f".snakemake/metadata/{snakemake_record(path)}" for path in done]
+    git(repo, "add", "--force", "--", *done, *[r for r in records if (repo / r).exists()])
+    commit(repo, "a sitting")
     return done
+
+
+def commit(repo: Path, message: str) -> None:
+    git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "--quiet", "-m", message)
 
 
 @pytest.mark.slow
@@ -165,9 +170,11 @@ def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
     """A sitting finished the KS half of the run and committed its per-job results and Snakemake's
     records (not the models). On a fresh clone (every mtime new, in no order; no .snakemake but the
     committed records) `snakemake` runs the gyre half and none of the KS jobs, and a clone of the
-    finished run has nothing to do; an edited config still reruns the jobs it touches."""
+    finished run has nothing to do; an edited config still reruns only the jobs it touches."""
     origin = copy_project(tmp_path / "origin")
     git(origin, "init", "--quiet")
+    git(origin, "add", "--all")
+    commit(origin, "the sources")
     ks = commit_run(smoke.parents[1], origin, lambda path: "/ks/" in path and "/logs/" not in path)
     assert any("/train/ks/hypember/" in path for path in ks) and any("/sweep/ks/" in path for path in ks)
 
@@ -188,13 +195,10 @@ def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
     git(tmp_path, "clone", "--quiet", str(clone), str(finished))
     assert job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout) == {}
     config = finished / "config.yaml"
-    edited = config.read_text().replace("levels: [0.0, 0.2, 0.4], episodes: 2", "levels: [0.0, 0.2, 0.4], episodes: 3")
+    edited = config.read_text().replace("training_reward_last: 0.1", "training_reward_last: 0.2")
     assert edited != config.read_text()
-    config.write_text(edited)
-    rerun = job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout)
-    # every sweep, and (a clone has no models) the training runs they evaluate; nothing else
-    assert rerun["sweep"] == expected["sweep"] and rerun["train"] == expected["train"]
-    assert "hyperparameters" not in rerun
+    config.write_text(edited)  # the records hold each job's params: only the training figure reruns
+    assert job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout) == {"fig_training": 1, "all": 1}
 
 
 def test_git_keeps_what_a_long_run_in_parts_needs_and_not_its_models():
