@@ -30,8 +30,11 @@ def row(path: Path) -> list[str]:
     curves = []
     for sel in selections:
         one = ds.sel(selection=sel) if "selection" in ds.dims else ds
-        points = [f"{r:,.1f} ({s:.0%})" for r, s in zip(np.atleast_1d(one["eval_return"].values),
-                                                          np.atleast_1d(one["eval_success"].values))]
+        returns = np.atleast_1d(one["eval_return"].values)
+        if "eval_success" in one:  # an environment with a target (the gyre)
+            points = [f"{r:,.1f} ({s:.0%})" for r, s in zip(returns, np.atleast_1d(one["eval_success"].values))]
+        else:
+            points = [f"{r:,.1f}" for r in returns]
         curves.append(f"{sel}: " + ", ".join(points))
     returns = ds["return"].values
     last = float(np.nanmean(returns[-max(1, len(returns) // 10):]))
