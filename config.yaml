@@ -216,7 +216,8 @@ scales:
     # competent (925 episodes: 5 warm-up + 920 x 100 updates, benchmarks/results/
     # study_budget_gyre_92k*.md). There the hypernetwork critics diverge after escapes from the
     # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in two
-    # runs, not in long's HypEMBER seed 0 (docs/studies.md#obs_squash: HypEMBER's setting is open).
+    # runs, not in long's HypEMBER seed 0 (docs/studies.md#obs_squash). HypEMBER's critics also
+    # learn at the authors' 1e-4 (train_ks.py; quick 3e-4): a candidate cure, being measured.
     # About 13 h on 2 cores (an estimate): run in parts (docs/pipeline.md#a-run-in-parts).
     base: quick
     training:
@@ -225,7 +226,7 @@ scales:
       eval_every: {ks: 75, gyre: 154}
     algorithms:
       sunrise: {ensemble_size: 5}
-      hypember: {ensemble_size: 5, obs_squash: {gyre: 3.0}}
+      hypember: {ensemble_size: 5, critic_lr: 1.0e-4, obs_squash: {gyre: 3.0}}
       hyperl: {obs_squash: {gyre: 3.0}}
     robustness: {episodes: 20}
   smoke:
