@@ -216,8 +216,9 @@ scales:
     # competent (925 episodes: 5 warm-up + 920 x 100 updates, benchmarks/results/
     # study_budget_gyre_92k*.md). There the hypernetwork critics diverge after escapes from the
     # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in two
-    # runs, not in long's HypEMBER seed 0 (docs/studies.md#obs_squash). HypEMBER's critics also
-    # learn at the authors' 1e-4 (train_ks.py; quick 3e-4): a candidate cure, being measured.
+    # runs, not alone in long's HypEMBER seed 0; with HypEMBER's critics at the authors' 1e-4
+    # (train_ks.py; quick 3e-4) it trained 925 episodes without diverging, either alone diverged
+    # (docs/studies.md#obs_squash).
     # About 13 h on 2 cores (an estimate): run in parts (docs/pipeline.md#a-run-in-parts).
     base: quick
     training:
