@@ -167,27 +167,31 @@ def commit(repo: Path, message: str) -> None:
 
 @pytest.mark.slow
 def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
-    """A sitting finished the KS half of the run and committed its per-job results and Snakemake's
-    records (not the models). On a fresh clone (every mtime new, in no order; no .snakemake but the
-    committed records) `snakemake` runs the gyre half and none of the KS jobs, and a clone of the
-    finished run has nothing to do; an edited config still reruns only the jobs it touches."""
+    """A sitting finished every per-job result but the gyre's TD3 and committed them with
+    Snakemake's records (not the models). On a fresh clone (every mtime new, in no order; no
+    .snakemake but the committed records) `snakemake` runs the gyre's TD3 jobs and none of the
+    committed ones, and a clone of the finished run has nothing to do; an edited config still
+    reruns only the jobs it touches."""
     origin = copy_project(tmp_path / "origin")
     git(origin, "init", "--quiet")
     git(origin, "add", "--all")
     commit(origin, "the sources")
-    ks = commit_run(smoke.parents[1], origin, lambda path: "/ks/" in path and "/logs/" not in path)
-    assert any("/train/ks/hypember/" in path for path in ks) and any("/sweep/ks/" in path for path in ks)
+    per_job = ("train", "sweep", "cases", "benchmarks")
+    done = commit_run(smoke.parents[1], origin,
+                      lambda path: path.split("/")[2] in per_job and "/gyre/td3/" not in path)
+    assert any("/train/gyre/hypember/" in path for path in done) and any("/sweep/ks/td3/" in path for path in done)
 
     clone = tmp_path / "clone"
     git(tmp_path, "clone", "--quiet", str(origin), str(clone))
-    expected = job_counts(snakemake("-n", "--forceall", "--config", "scale=smoke"))
     counts = job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout)
-    per_env = {rule: expected[rule] // 2 for rule in ("train", "sweep", "cases", "eval_reference",
-                                                       "sweep_reference", "case_reference")}
-    assert {rule: counts.get(rule) for rule in per_env} == per_env  # the gyre's jobs only
-    stamps = {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in ks}
+    cfg = hc.load(scale="smoke")
+    seeds, scenarios = len(cfg["training"]["seeds"]), len(cfg["robustness"]["scenarios"])
+    jobs = {rule: counts.get(rule, 0) for rule in ("train", "sweep", "cases", "eval_reference",
+                                                   "sweep_reference", "case_reference")}
+    assert jobs == {**dict.fromkeys(jobs, 0), "train": seeds, "sweep": seeds * scenarios}  # TD3's alone
+    stamps = {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in done}
     run_snakemake(clone, "--config", "scale=smoke")
-    assert {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in ks} == stamps
+    assert {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in done} == stamps
     assert job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout) == {}
 
     commit_run(clone, clone, lambda path: True)  # the finished run, cubes and figures included
