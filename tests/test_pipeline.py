@@ -179,7 +179,8 @@ def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
     per_job = ("train", "sweep", "cases", "benchmarks")
     done = commit_run(smoke.parents[1], origin,
                       lambda path: path.split("/")[2] in per_job and "/gyre/td3/" not in path)
-    assert any("/train/gyre/hypember/" in path for path in done) and any("/sweep/ks/td3/" in path for path in done)
+    assert any("/train/gyre/hypember/" in path for path in done)
+    assert any("/sweep/ks/td3/" in path for path in done)
 
     clone = tmp_path / "clone"
     git(tmp_path, "clone", "--quiet", str(origin), str(clone))
@@ -189,9 +190,13 @@ def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
     jobs = {rule: counts.get(rule, 0) for rule in ("train", "sweep", "cases", "eval_reference",
                                                    "sweep_reference", "case_reference")}
     assert jobs == {**dict.fromkeys(jobs, 0), "train": seeds, "sweep": seeds * scenarios}  # TD3's alone
-    stamps = {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in done}
+
+    def snapshot():  # each committed result's mtime and bytes: the run must touch neither
+        return {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in done}
+
+    before = snapshot()
     run_snakemake(clone, "--config", "scale=smoke")
-    assert {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in done} == stamps
+    assert snapshot() == before
     assert job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout) == {}
 
     commit_run(clone, clone, lambda path: True)  # the finished run, cubes and figures included
