@@ -78,14 +78,16 @@ KNOWN = {
 @functools.cache
 def git_commit() -> str:
     """Commit of the project checkout, with "-dirty" for uncommitted changes to tracked files
-    outside results/ (a run rewrites the committed cubes and figures there); "unknown" without git."""
+    outside results/ and .snakemake/ (a run rewrites the committed cubes and figures there, and
+    Snakemake the records of long's jobs); "unknown" without git."""
     if not (ROOT / ".git").exists():
         return "unknown"
     git = ["git", "-C", str(ROOT)]
     try:
         head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
         changed = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                  ":(exclude)results"], capture_output=True, text=True, timeout=10)
+                                  ":(exclude)results", ":(exclude).snakemake"],
+                                 capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     if head.returncode or not head.stdout.strip():

@@ -163,6 +163,8 @@ def test_a_runs_own_results_do_not_make_its_commit_dirty_but_code_changes_do(tmp
 
     (tmp_path / "results").mkdir()
     (tmp_path / "results" / "cube.nc").write_text("old")
+    (tmp_path / ".snakemake" / "metadata").mkdir(parents=True)
+    (tmp_path / ".snakemake" / "metadata" / "record").write_text("old")
     (tmp_path / "code.py").write_text("x = 1\n")
     git("init", "-q")
     git("add", ".")
@@ -176,6 +178,7 @@ def test_a_runs_own_results_do_not_make_its_commit_dirty_but_code_changes_do(tmp
     clean = commit()
     assert len(clean) == 40 and not clean.endswith("-dirty")
     (tmp_path / "results" / "cube.nc").write_text("rewritten by the run")
+    (tmp_path / ".snakemake" / "metadata" / "record").write_text("rewritten by Snakemake")
     (tmp_path / "untracked.txt").write_text("")
     assert commit() == clean
     (tmp_path / "code.py").write_text("x = 2\n")

@@ -49,6 +49,13 @@ def test_a_changed_number_in_a_generated_block_fails_the_check(tmp_path):
     assert "-999.9" in done.stdout + done.stderr  # --diff shows the line that differs
 
 
+def test_one_scales_blocks_print_with_its_competence_per_seed():
+    done = subprocess.run([sys.executable, str(SCRIPT), "--scale", "quick"], cwd=ROOT, capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr
+    assert "KS, `quick`:" in done.stdout and "gyre, `quick`:" in done.stdout and "per seed" in done.stdout
+
+
 @pytest.mark.parametrize("values, word", [
     ([[1.0, 2.0], [3.0, 4.0], [2.0, 5.0]], "holds"),
     ([[-1.0, -2.0], [-3.0, -4.0], [-2.0, -5.0]], "against"),
@@ -73,15 +80,16 @@ def test_the_competence_table_states_the_cubes_return_ratio_and_seeds_beating_ze
     config = hc.load(scale="quick")
     rob = xr.load_dataset(ROOT / "results/quick/cubes/robustness.nc", engine="h5netcdf")
     block = reproduction.competence("quick")
-    tables = {}  # env -> its table's rows, read after the line "<ENV>, `quick`:"
+    tables, per_seed = {}, {}  # env -> its table's rows, read after "<ENV>, `quick`:" / ", per seed"
     for part in block.split("\n\n"):
         lines = part.splitlines()
-        if lines[0].endswith(", `quick`:"):
+        if lines[0].endswith(", `quick`:") or ", `quick`, per seed" in lines[0]:
             env = {"KS": "ks", "gyre": "gyre"}[lines[0].split(",")[0]]
+            into = per_seed if "per seed" in lines[0] else tables
         elif lines[0].startswith("| agent"):
-            tables[env] = {r[0]: r[1:] for r in ([c.strip() for c in line.strip("|").split("|")]
-                                                 for line in lines[2:])}
-    assert set(tables) == {"ks", "gyre"}
+            into[env] = {r[0]: r[1:] for r in ([c.strip() for c in line.strip("|").split("|")]
+                                               for line in lines[2:])}
+    assert set(tables) == set(per_seed) == {"ks", "gyre"}
     for env, rows in tables.items():
         at0 = rob["return"].sel(env=env, scenario="measurement", level=0.0)
         classical = float(at0.sel(algo="classical", selection="mean", seed=0).mean())
@@ -93,6 +101,7 @@ def test_the_competence_table_states_the_cubes_return_ratio_and_seeds_beating_ze
             assert rows[name][3] == f"{float(x.mean()) / classical:,.2f}x"
             seeds = x.mean("episode").values
             assert rows[name][-1] == f"{int((seeds > float(zero)).sum())}/{seeds.size}"
+            assert [c.split(" (")[0] for c in per_seed[env][name]] == [f"{m:,.1f}" for m in seeds]
 
 
 def test_paired_differences_count_seeds_and_the_sign_test_reads_them():

@@ -203,6 +203,10 @@ class Run:
     def selection(self, algo):
         return hc.headline_selection(self.config, algo)
 
+    def name(self, algo) -> str:
+        """The agent's label, with its headline selection where that is not the mean action."""
+        return label(algo) + (f" ({self.selection(algo)})" if self.selection(algo) != "mean" else "")
+
     def ret(self, env, algo, levels, scenario="measurement", selection=None, var="return") -> np.ndarray:
         """(seed, episode) values of `algo` averaged over `levels` (a reference: its one seed)."""
         block = self.rob[var].sel(env=env, scenario=scenario, algo=algo, selection=selection or self.selection(algo))
@@ -240,7 +244,23 @@ class Run:
                 f"{c['algorithms']['sunrise']['ensemble_size']} ensemble members")
         if squashed:
             text += "; obs_squash " + ", ".join(f"{label(k)} {squash(v)}" for k, v in squashed.items())
-        return text + f" (cubes of git {a.get('git_commit', '?')[:7]}, {a.get('cpu_model', '?')})"
+        return text + f" ({self.provenance()})"
+
+    def provenance(self) -> str:
+        """The commits and CPUs of the run's jobs (a run in parts may span several), with how many
+        training and sweep jobs each; a cube merged before jobs were recorded: the merge's own."""
+        if "job_git_commit" not in self.rob:
+            a = self.rob.attrs
+            return f"cubes of git {a.get('git_commit', '?')[:7]}, {a.get('cpu_model', '?')}"
+
+        def jobs(var, name=str):
+            values = np.concatenate([cube[var].values.ravel() for cube in (self.train, self.rob)])
+            names, counts = np.unique([str(v) for v in values if str(v) not in ("", "nan")], return_counts=True)
+            return ", ".join(f"{name(n)} ({c})" for n, c in zip(names, counts))
+
+        def commit(n):
+            return n[:7] + (" dirty" if n.endswith("-dirty") else "")
+        return f"jobs at git {jobs('job_git_commit', commit)}; on {jobs('job_cpu_model')}"
 
     # the claims
     def training_ranking(self) -> Result:
@@ -539,7 +559,7 @@ def competence(scale: str) -> str:
         rows = []
         for algo in (*AGENTS, "zero", "classical"):
             x = r.ret(env, algo, r.zero)
-            row = [label(algo) + (f" ({r.selection(algo)})" if r.selection(algo) != "mean" else ""), interval(x),
+            row = [r.name(algo), interval(x),
                    num(np.nanmedian(x)), num(iqm(x)), f"{np.nanmean(x) / np.nanmean(classical):,.2f}x"]
             if success:
                 row.append(f"{100 * np.nanmean(r.ret(env, algo, r.zero, var='success')):.0f} %")
@@ -548,7 +568,24 @@ def competence(scale: str) -> str:
                        f"{Comparison.of('', x, r.ret(env, 'zero', r.zero)).above}/{r.seeds}")
             rows.append(row)
         out.append(f"{ENV_NAME[env]}, `{scale}`:\n\n" + table(head, rows))
+        out.append(per_seed(r, env))
     return "\n".join(out)
+
+
+def per_seed(r: "Run", env: str) -> str:
+    """Each seed's mean return at 0 % (and its success, where the env has a target), every agent."""
+    rows = []
+    for algo in AGENTS:
+        means = np.nanmean(r.ret(env, algo, r.zero), axis=1)
+        if r.has_success(env):
+            wins = 100 * np.nanmean(r.ret(env, algo, r.zero, var="success"), axis=1)
+            rows.append([r.name(algo), *(f"{num(m)} ({w:.0f} %)" for m, w in zip(means, wins))])
+        else:
+            rows.append([r.name(algo), *(num(m) for m in means)])
+    seeds = r.rob["seed"].values
+    return (f"{ENV_NAME[env]}, `{r.scale}`, per seed (the mean over its episodes"
+            f"{', with its success' if r.has_success(env) else ''}):\n\n"
+            + table(["agent", *(f"seed {s}" for s in seeds)], rows))
 
 
 def training() -> str:
@@ -711,7 +748,7 @@ def main() -> int:
         status = cog("--check", "--diff", "--check-fail-msg=rerun: python workflow/scripts/reproduction.py --write", args.doc)
         return 1 if status else 0
     scale = args.scale or "quick"
-    for block in (runs(), competence(scale), curves(scale), robustness(scale), lambdas(scale), claims_in_full(scale)):
+    for block in (runs(), competence(scale), curves(scale), robustness(scale), lambdas(scale), claims_in_full()):
         print(block)
     return 0
 
