@@ -176,6 +176,7 @@ cases:
 # How the tables summarise results (a change here reruns only the figure jobs that use it).
 report:
   training_reward_last: 0.1   # training reward (Tables 1, 3): mean of a seed's last 10 % of episodes
+  training_curve_window: 20   # the training-episodes panel: each seed's running mean over 20 episodes
   # the project's goal for an agent that controls (REPRODUCTION.md; reproduction.py judges it)
   goal: {within_classical: 2.0, min_success: 0.9}
 
@@ -217,9 +218,11 @@ scales:
     # study_budget_gyre_92k*.md). There the hypernetwork critics diverge after escapes from the
     # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in two
     # runs, not alone in long's HypEMBER seed 0; with HypEMBER's critics at the authors' 1e-4
-    # (train_ks.py; quick 3e-4) it trained 925 episodes without diverging, either alone diverged
+    # (train_ks.py; quick 3e-4) it trained 925 episodes without diverging, either alone diverged;
+    # with both, 4 of 5 seeds train without diverging, seed 2 begins to in its last third
     # (docs/studies.md#obs_squash).
-    # About 13 h on 2 cores (an estimate): run in parts (docs/pipeline.md#a-run-in-parts).
+    # About 10 h on 2 cores (68,334 CPU s of jobs, docs/speed.md): run in parts
+    # (docs/pipeline.md#a-run-in-parts).
     base: quick
     training:
       seeds: [0, 1, 2, 3, 4]

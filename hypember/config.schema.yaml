@@ -221,9 +221,10 @@ properties:
   report:
     type: object
     additionalProperties: false
-    required: [training_reward_last, goal]
+    required: [training_reward_last, training_curve_window, goal]
     properties:
       training_reward_last: {type: number, exclusiveMinimum: 0, maximum: 1}
+      training_curve_window: {type: integer, minimum: 1}
       goal:
         type: object
         additionalProperties: false

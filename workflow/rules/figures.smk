@@ -40,6 +40,7 @@ rule fig_training:
     params:
         papermill=figure_parameters(training=CUBES["training"],
                                     last_fraction=CFG["report"]["training_reward_last"],
+                                    window=CFG["report"]["training_curve_window"],
                                     shown={a: hc.headline_selection(CFG, a) for a in ALGOS}),
         code=code_hash("notebooks/fig_training.ipynb"),
     threads: 1
