@@ -247,15 +247,17 @@ class Run:
         return text + f" ({self.provenance()})"
 
     def provenance(self) -> str:
-        """The commits and CPUs of the run's jobs (a run in parts may span several), with how many
-        training and sweep jobs each; a cube merged before jobs were recorded: the merge's own."""
+        """The commits and CPUs of the run's training and sweep jobs (a run in parts may span
+        several), with how many jobs each; a cube merged before jobs were recorded: the merge's own."""
         if "job_git_commit" not in self.rob:
             a = self.rob.attrs
             return f"cubes of git {a.get('git_commit', '?')[:7]}, {a.get('cpu_model', '?')}"
 
-        def jobs(var, name=str):
-            values = np.concatenate([cube[var].values.ravel() for cube in (self.train, self.rob)])
-            names, counts = np.unique([str(v) for v in values if str(v) not in ("", "nan")], return_counts=True)
+        def jobs(var, name=str):  # one value per job: a reference's file stands for every seed
+            values = [str(v) for cube in (self.train, self.rob) for algo in cube["algo"].values
+                      for v in cube[var].sel(algo=algo).isel(seed=slice(0, 1) if is_reference(algo) else slice(None))
+                      .values.ravel()]
+            names, counts = np.unique([v for v in values if v not in ("", "nan")], return_counts=True)
             return ", ".join(f"{name(n)} ({c})" for n, c in zip(names, counts))
 
         def commit(n):
