@@ -253,12 +253,14 @@ class Run:
             a = self.rob.attrs
             return f"cubes of git {a.get('git_commit', '?')[:7]}, {a.get('cpu_model', '?')}"
 
-        def jobs(var, name=str):  # one value per job: a reference's file stands for every seed
-            values = [str(v) for cube in (self.train, self.rob) for algo in cube["algo"].values
-                      for v in cube[var].sel(algo=algo).isel(seed=slice(0, 1) if is_reference(algo) else slice(None))
-                      .values.ravel()]
+        def jobs(var, show=str):
+            values = []
+            for cube in (self.train, self.rob):
+                for algo in cube["algo"].values:  # a reference's one file stands for every seed
+                    block = cube[var].sel(algo=algo)
+                    values += map(str, (block.isel(seed=[0]) if is_reference(algo) else block).values.ravel())
             names, counts = np.unique([v for v in values if v not in ("", "nan")], return_counts=True)
-            return ", ".join(f"{name(n)} ({c})" for n, c in zip(names, counts))
+            return ", ".join(f"{show(n)} ({c})" for n, c in zip(names, counts))
 
         def commit(n):
             return n[:7] + (" dirty" if n.endswith("-dirty") else "")
@@ -578,12 +580,11 @@ def per_seed(r: "Run", env: str) -> str:
     """Each seed's mean return at 0 % (and its success, where the env has a target), every agent."""
     rows = []
     for algo in AGENTS:
-        means = np.nanmean(r.ret(env, algo, r.zero), axis=1)
+        cells = [num(m) for m in np.nanmean(r.ret(env, algo, r.zero), axis=1)]
         if r.has_success(env):
             wins = 100 * np.nanmean(r.ret(env, algo, r.zero, var="success"), axis=1)
-            rows.append([r.name(algo), *(f"{num(m)} ({w:.0f} %)" for m, w in zip(means, wins))])
-        else:
-            rows.append([r.name(algo), *(num(m) for m in means)])
+            cells = [f"{c} ({w:.0f} %)" for c, w in zip(cells, wins)]
+        rows.append([r.name(algo), *cells])
     seeds = r.rob["seed"].values
     return (f"{ENV_NAME[env]}, `{r.scale}`, per seed (the mean over its episodes"
             f"{', with its success' if r.has_success(env) else ''}):\n\n"
