@@ -3,6 +3,7 @@
 Run: python benchmarks/bench_envs.py   (forces one BLAS/OpenMP thread before numpy is imported)
 """
 
+import argparse
 import os
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -11,6 +12,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from common import machine  # noqa: E402
 
 from hypember.envs import make_vec  # noqa: E402
 from hypember.envs.ks import KSSolver  # noqa: E402
@@ -46,6 +48,8 @@ def steps_per_s(name, n, steps, **kwargs):
 
 
 def main():
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
+    print(machine())
     one, many = substep_us(1, 200), substep_us(512, 4)
     print(f"KS CNAB2 substep, 1 env:    {one:8.2f} us")
     print(f"KS CNAB2 substep, 512 envs: {many:8.2f} us total, {many / 512:6.3f} us per env")

@@ -25,15 +25,14 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
+from common import Table, command, machine
+
+from hypember import agents, controllers, evaluate, runtime
+from hypember import config as hc
+from hypember.envs import vec_class
+from hypember.envs.perturb import scenario_levels
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from hypember import agents, controllers, evaluate, runtime  # noqa: E402
-from hypember import config as hc  # noqa: E402
-from hypember.envs import vec_class  # noqa: E402
-from hypember.envs.perturb import scenario_levels  # noqa: E402
-from results_table import Table  # noqa: E402  (beside this script)
 
 SCENARIO = "measurement"
 
@@ -92,14 +91,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/bench_sweep.md")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
+    runtime.tune_allocator()  # as the pipeline's jobs do
     config = hc.load(ROOT / "config.yaml", scale=args.scale)
     table = Table(["env", "agent", "episodes (levels x selections x episodes)", "batched s",
                    "one at a time s", "speed-up", "batched, zero action s", "bound",
                    "level-0 return, batched / one at a time"],
                   preamble=[f"One `{SCENARIO}` sweep job of the {args.scale} scale, batched against "
-                            f"episode by episode (`python benchmarks/bench_sweep.py --scale {args.scale}`; "
-                            f"CPU seconds, one thread, {runtime.cpu_model()}; one at a time: {args.sample} "
-                            "episodes timed, scaled to the job).", ""])
+                            f"episode by episode (`{command('bench_sweep.py', argv)}`; CPU seconds, one "
+                            f"thread; {machine()}; one at a time: {args.sample} episodes timed, scaled to "
+                            "the job).", ""])
     for env_name in config["envs"]:
         for algo in args.agents.split(","):
             r = measure(config, env_name, algo, args.sample)

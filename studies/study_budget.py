@@ -1,6 +1,6 @@
-"""Return against CPU-seconds for a few training settings per agent (issue 13's study; not in CI).
+"""Return against CPU-seconds for a few training settings per agent (the gyre's budget study; not in CI).
 
-    python benchmarks/study_budget.py [--env ks] [--agents td3,hyperl,sunrise]
+    python studies/study_budget.py [--env ks] [--agents td3,hyperl,sunrise]
                                       [--updates-per-episode 25,100,250]
                                       [--runs td3:25,td3:100:agent.explore_noise=0.3;agent.gamma=0.995,...]
                                       [--seeds 0,1,2] [--updates 15000] [--jobs 2] [--name _explore]
@@ -12,7 +12,7 @@ setting, 250 one update per environment step of its 250-step training episodes);
 many episodes as `--updates` updates need (at least quick's). Every sixth of the run the
 deterministic policy is evaluated on the training evaluation's 10 pinned full-length episodes (the
 `mean` selection), and the classical controller and zero action once on the same episodes. Prints
-and writes (benchmarks/results/study_budget_<env><name>.md and .json) each run's evaluation curve
+and writes (studies/results/study_budget_<env><name>.md and .json) each run's evaluation curve
 against its training CPU-seconds (one thread per run, `--jobs` runs at a time), so settings compare
 at equal cost.
 """
@@ -31,7 +31,6 @@ import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 
 def override(job: dict, setting: str) -> dict:
@@ -56,7 +55,8 @@ def run(env_name: str, algo: str, updates_per_episode: int, updates: int, settin
     import gymnasium as gym
     import torch
 
-    from hypember import agents, config as hc, envs, jobs, train
+    from hypember import agents, envs, jobs, train
+    from hypember import config as hc
 
     torch.set_num_threads(1)
     config = hc.load(ROOT / "config.yaml", scale="quick")
@@ -90,7 +90,8 @@ def tenths(x) -> list[float]:
 
 
 def references(env_name: str) -> dict:
-    from hypember import config as hc, jobs
+    from hypember import config as hc
+    from hypember import jobs
 
     config = hc.load(ROOT / "config.yaml", scale="quick")
     out = {}
@@ -128,9 +129,10 @@ def main(argv=None) -> int:
     def success(ref):
         return f" (success {refs[ref + '_success']:.0%})" if ref + "_success" in refs else ""
 
-    command = " ".join(["python benchmarks/study_budget.py", *(argv if argv is not None else sys.argv[1:])])
-    lines = [f"Return against training seconds (one core per run) on {args.env} (`{command}`): the quick scale's training job with "
-             f"its updates per episode (and the setting shown) changed, evaluated on the training evaluation's "
+    command = " ".join(["python studies/study_budget.py", *(argv if argv is not None else sys.argv[1:])])
+    lines = [f"Return against training seconds (one core per run) on {args.env} (`{command}`): the quick "
+             f"scale's training job with its updates per episode (and the setting shown) changed, evaluated "
+             f"on the training evaluation's "
              f"10 pinned full-length episodes (mean selection). "
              f"On these episodes classical control earns {refs['classical']:.1f}{success('classical')} "
              f"and zero action {refs['zero']:.1f}{success('zero')}; 2 x classical is {2 * refs['classical']:.1f}.", "",
@@ -138,14 +140,16 @@ def main(argv=None) -> int:
              "| return at the evaluations | success at the evaluations | best | last "
              "| critic loss per tenth of the episodes |", "|---" * 11 + "|"]
     for r in runs:
-        lines.append(f"| {r['algo']} | {r['setting'] or 'quick'} | {r['seed']} | {r['updates_per_episode']} | {r['episodes']} | "
+        lines.append(f"| {r['algo']} | {r['setting'] or 'quick'} | {r['seed']} | {r['updates_per_episode']} | "
+                     f"{r['episodes']} | "
                      f"{', '.join(f'{s:.0f}' for s in r['train_cpu_s'])} | "
                      f"{', '.join(f'{x:.0f}' for x in r['return'])} | "
-                     f"{', '.join(f'{x:.1f}' for x in r['success'])} | {max(r['return']):.0f} | {r['return'][-1]:.0f} | "
+                     f"{', '.join(f'{x:.1f}' for x in r['success'])} | {max(r['return']):.0f} | "
+                     f"{r['return'][-1]:.0f} | "
                      f"{', '.join(f'{x:.2g}' for x in r['critic_loss'])} |")
     text = "\n".join(lines) + "\n"
     print(text)
-    out = ROOT / "benchmarks" / "results" / f"study_budget_{args.env}{args.name}"
+    out = ROOT / "studies" / "results" / f"study_budget_{args.env}{args.name}"
     out.with_suffix(".md").write_text(text)
     out.with_suffix(".json").write_text(json.dumps({"references": refs, "runs": runs}, indent=1))
     return 0

@@ -1,6 +1,6 @@
 """The KS proportional gain of the `classical` reference, chosen by a grid on training-like episodes.
 
-    python benchmarks/tune_classical.py [--episodes 20] [--seed 2026] > benchmarks/results/tune_classical.md
+    python studies/tune_classical.py [--episodes 20] [--seed 2026] > studies/results/tune_classical.md
 
 Episodes are drawn like training episodes (mu from the training grid, the training initial
 fields) but run to the evaluation length, from a seed of their own: never the sweeps' or the
@@ -48,7 +48,7 @@ def main():
     parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args()
     means, stds = mean_returns(GAINS, args.episodes, args.seed)
-    command = " ".join(["python benchmarks/tune_classical.py", *sys.argv[1:]])
+    command = " ".join(["python studies/tune_classical.py", *sys.argv[1:]])
     print(f"KS proportional feedback a = clip(-k * sensors, -1, 1): {args.episodes} training-like "
           f"episodes (mu on the training grid, 999 steps), seed {args.seed} (`{command}`)\n")
     print("| gain k | mean return | std over episodes |\n|---|---|---|")

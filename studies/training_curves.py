@@ -1,7 +1,7 @@
 """The evaluation curves of finished training jobs, one row per job: what a candidate setting did.
 
-    python benchmarks/training_curves.py results/long/train/gyre/{sunrise,hypember}/seed0.nc \
-        --out benchmarks/results/long_gyre_seed0.md
+    python studies/training_curves.py results/long/train/gyre/{sunrise,hypember}/seed0.nc \
+        --out studies/results/long_gyre_seed0.md
 
 Per job: the evaluation returns (and success) of each selection at each evaluation point, the
 critic loss over the run (means of its tenths) and the last tenth's training return, read from
@@ -10,14 +10,11 @@ the job's own file (hypember.cube.read), with the commit, CPU and CPU seconds it
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from hypember import cube  # noqa: E402
-from results_table import Table  # noqa: E402
+from hypember import cube
 
 
 def tenths(values: np.ndarray) -> list[float]:
@@ -45,19 +42,24 @@ def row(path: Path) -> list[str]:
             critic, f"{last:,.1f}"]
 
 
+def markdown(columns: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(columns) + " |", "|---" * len(columns) + "|",
+            *("| " + " | ".join(row) + " |" for row in rows)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("files", nargs="+", type=Path, help="per-job training files (results/<scale>/train/...)")
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args()
-    table = Table(["job", "commit", "CPU", "episodes' wall s", "evaluated after episodes",
-                   "evaluation return (success) per selection", "critic loss, tenths of the run",
-                   "training return, last tenth"],
-                  preamble=[f"`python benchmarks/training_curves.py {' '.join(map(str, args.files))}`", ""])
-    for path in args.files:
-        table.add(*row(path))
+    lines = [f"`python studies/training_curves.py {' '.join(map(str, args.files))}`", "",
+             *markdown(["job", "commit", "CPU", "episodes' wall s", "evaluated after episodes",
+                        "evaluation return (success) per selection", "critic loss, tenths of the run",
+                        "training return, last tenth"], [row(path) for path in args.files])]
+    text = "\n".join(lines) + "\n"
+    print(text, end="")
     if args.out:
-        table.write(args.out)
+        args.out.write_text(text)
 
 
 if __name__ == "__main__":

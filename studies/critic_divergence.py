@@ -1,6 +1,6 @@
-"""Which training runs' critics blew up, and what came just before (issue 13; seconds, no training).
+"""Which training runs' critics blew up, and what came just before (seconds, no training).
 
-    python benchmarks/critic_divergence.py [--scale long] [--env gyre] [--out FILE]
+    python studies/critic_divergence.py [--scale long] [--env gyre] [--out FILE]
         [--from-jobs] [--results DIR]
 
 Reads a scale's training cube (results/<scale>/cubes/training.nc; with --from-jobs the per-job
@@ -28,7 +28,7 @@ times and y drawn as in the episodes), beside -d^2, the cost of the step from th
 Q can be (every later reward is at most 0; a soft critic may add its entropy bonus, the bound of
 the first table), and the share of those states outside the box (D > 0) where Q is above it. An
 escaped particle's transitions bootstrap from such states.
-Writes markdown to --out (default benchmarks/results/critic_divergence_<scale>_<env>.md).
+Writes markdown to --out (default studies/results/critic_divergence_<scale>_<env>.md).
 """
 from __future__ import annotations
 
@@ -40,7 +40,6 @@ import numpy as np
 import xarray as xr
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 WINDOW = 5
 DISTANCES = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)  # to the right of the box's edge x = 2; 0: inside it
 LOG4 = float(np.log(4.0))
@@ -144,7 +143,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.extrapolation and args.env != "gyre":
         ap.error("--extrapolation: the gyre only (the KS state has no outside)")
-    from hypember import config as hc, cube
+    from hypember import config as hc
+    from hypember import cube
 
     config = hc.load(ROOT / "config.yaml", scale=args.scale)
     if args.from_jobs:
@@ -154,7 +154,7 @@ def main(argv=None) -> int:
         ds = cube.merge(files)  # as the pipeline's merge_training does
     else:
         ds = xr.load_dataset(args.results / args.scale / "cubes" / "training.nc", engine="h5netcdf")
-    command = " ".join(["python benchmarks/critic_divergence.py", *(argv if argv is not None else sys.argv[1:])])
+    command = " ".join(["python studies/critic_divergence.py", *(argv if argv is not None else sys.argv[1:])])
     text = "\n".join([
         f"Training runs' critics on {args.env} at scale `{args.scale}` (`{command}`; cubes of git "
         f"{ds.attrs.get('git_commit', '?')[:7]}). Escape: a training episode whose mean cost per step "
@@ -165,7 +165,7 @@ def main(argv=None) -> int:
             "", "Q(s, pi(s)), median over 256 states, with the particle D to the right of the box (the "
             "mean of the critics; bound: -d^2, the step's cost, above which no Q can be):", "",
             *extrapolation(args.results / args.scale / "train" / "gyre", config), ""])
-    out = args.out or ROOT / f"benchmarks/results/critic_divergence_{args.scale}_{args.env}.md"
+    out = args.out or ROOT / f"studies/results/critic_divergence_{args.scale}_{args.env}.md"
     out.write_text(text)
     print(text)
     return 0

@@ -1,6 +1,6 @@
-"""Where the trained gyre agents lose their return (issue 13; not in CI, seconds on one core).
+"""Where the trained gyre agents lose their return (not in CI, seconds on one core).
 
-    python benchmarks/gyre_failures.py [--scale quick] [--algos hyperl,td3] [--seeds 0,1,2]
+    python studies/gyre_failures.py [--scale quick] [--algos hyperl,td3] [--seeds 0,1,2]
 
 Rolls out each trained agent of a scale (results/<scale>/train/gyre/<algo>/seed<k>.pt, the
 deterministic `mean` selection), the classical controller and zero action on the training
@@ -16,20 +16,18 @@ evaluation's pinned full-length episodes, and prints per policy:
   of Q(s, pi(s)), what hovering forever would cost (the mean per-step cost there over 1 - gamma:
   discounted, not the rest of the episode), and the share of states where the critics prefer
   classical control's action (full speed straight at the target) to the policy's.
-Writes benchmarks/results/gyre_failures_<scale>.md.
+Writes studies/results/gyre_failures_<scale>.md.
 """
 from __future__ import annotations
 
 import argparse
 import os
-import sys
 from pathlib import Path
 
 import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 TAIL = 100
 
 
@@ -86,7 +84,8 @@ def row(name, agent, policy, classical, venv, options) -> str:
 
 
 def main() -> None:
-    from hypember import agents, config as hc, controllers, evaluate
+    from hypember import agents, controllers, evaluate
+    from hypember import config as hc
     from hypember.envs import make_vec
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -106,7 +105,7 @@ def main() -> None:
     obs_space, act_space = venv.single_observation_space, venv.single_action_space
     classical = controllers.make("classical", "gyre", act_space).act
     lines = [f"Gyre, scale `{args.scale}`, the training evaluation's {episodes} pinned full-length episodes "
-             f"(`python benchmarks/gyre_failures.py --scale {args.scale} --algos {args.algos} --seeds "
+             f"(`python studies/gyre_failures.py --scale {args.scale} --algos {args.algos} --seeds "
              f"{args.seeds}`). Return and its parts: means over all episodes. Failed: the episodes that "
              f"never reach the target, one entry each, over their last {TAIL} steps (distance: mean±std "
              "within the episode). Q: mean over the critics in those states; hovering forever: the "
@@ -127,7 +126,7 @@ def main() -> None:
                              classical, venv, options))
     text = "\n".join(lines) + "\n"
     print(text)
-    (ROOT / "benchmarks" / "results" / f"gyre_failures_{args.scale}.md").write_text(text)
+    (ROOT / "studies" / "results" / f"gyre_failures_{args.scale}.md").write_text(text)
 
 
 if __name__ == "__main__":
