@@ -26,6 +26,9 @@ if not checked:
     jobs.preflight(CFG)  # builds every env, agent and reference controller once
     os.environ[CHECKED] = DIGEST
 R = f"results/{CFG['scale']}"
+if not checked and not Path(R).exists() and (Path("reference") / CFG["scale"] / "train").is_dir():
+    print(f"NOTE: reference/{CFG['scale']} holds the committed {CFG['scale']} run's jobs; to go on from "
+          f"them rather than rerun them: python -m hypember.evidence resume {CFG['scale']}", file=sys.stderr)
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/train.smk"
@@ -36,14 +39,8 @@ include: "workflow/rules/figures.smk"
 
 rule all:
     input:
-        # The per-job results as well as the figures: the quick scale's cubes, tables and
-        # figures are committed but its per-job files are not, and Snakemake builds only what a
-        # target lacks, so without these a fresh clone would find the committed results up to
-        # date and run nothing.
-        rules.merge_training.input,
-        rules.merge_robustness.input,
-        [result("cases", env=env, algo=algo) for env in CASE_ENVS for algo in CFG["cases"][env]["algos"] + REFS],
         rules.fig_training.output,
         rules.fig_robustness.output,
         rules.fig_cases.output,
         rules.hyperparameters.output,
+        rules.fig_claims.output if CLAIMS_RUN else [],

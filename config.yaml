@@ -2,15 +2,20 @@
 # Base values are the paper's (docs/PROTOCOL.md); a scale below only overrides budgets, sizes and,
 # where a budget a hundred times shorter needs it, learning rates. Select with --config scale=NAME.
 scale: quick
+# What a run trains and evaluates: null for every environment / algorithm below, or a list of
+# names (a scale that studies a few agents, such as `wide`, names them; the rest is dropped).
+subset: {envs: null, algorithms: null}
+# Modules imported before anything is built, each registering more agents (hypember.registry).
+plugins: []
 
 runtime:
   device: auto        # auto | cpu | cuda (auto: CUDA when present)
   precision: fp32     # fp32 | bf16 (bfloat16 autocast of the networks)
   threads: 1          # torch threads per job (rules run with threads: 1)
-  compile: false      # torch.compile the networks (inductor): off, it loses on CPU at quick size (docs/speed.md)
+  compile: false      # torch.compile the networks (inductor): off, it loses on CPU at quick size (docs/performance.md)
 
 # Each environment is one class, which declares its gymnasium id, its noise and misspecification,
-# its classical controller and its fixed-case figure (hypember.envs.EnvSpec); a new one is its
+# its classical controller and its fixed-case figure (hypember.envs.BatchedEnv); a new one is its
 # class here, its kwargs, and an entry in each per-environment map below.
 envs:
   ks:
@@ -65,7 +70,8 @@ training:
   eval_episodes: 10
   eval_seed: 4242
 
-# Shared by every algorithm; an algorithm block may override any of them.
+# Shared by every algorithm; an algorithm block may override any of them. Each algorithm is an
+# agent of hypember.registry, which gives its family (TD3 or ensemble SAC) and network types.
 agent_defaults:
   gamma: 0.99
   tau: 0.005
@@ -77,7 +83,6 @@ agent_defaults:
 
 algorithms:
   td3:
-    family: td3
     actor: {type: mlp, hidden: [256, 256]}
     critic: {type: mlp, hidden: [256, 256]}
     critic_loss: mse
@@ -87,7 +92,6 @@ algorithms:
     target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
     noise_clip: 0.0
   hyperl:
-    family: td3
     actor: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
     critic: {type: hyper, trunk: [256, 512, 1024], blocks: 2, generated: [256]}
     critic_loss: huber
@@ -98,7 +102,6 @@ algorithms:
     target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
     noise_clip: 0.0
   polyl0_td3:
-    family: td3
     actor: {type: poly, degree: 2, drop_rate: 0.2, temperature: 0.6666666666666666,
             stretch: [-0.1, 1.1], l0_weight_decay: 1.0e-5, l0_penalty: 1.0e-3,
             adamw_weight_decay: 0.01}   # the authors' AdamW (lr 1e-3, weight decay 0.01)
@@ -110,7 +113,6 @@ algorithms:
     target_noise: 0.0   # no target smoothing: the paper's target, the authors' code
     noise_clip: 0.0
   sunrise:
-    family: sunrise
     policy_delay: 1     # actors and entropy coefficients every update (Algorithm 1, the authors' code)
     target_delay: 2     # the target critics' soft update every 2nd update (the paper's "target delay")
     ensemble_size: 5
@@ -125,7 +127,6 @@ algorithms:
     ucb_eta: 5.0
     bellman_temperature: 20.0
   hypember:
-    family: sunrise
     policy_delay: 1     # actors and entropy coefficients every update (Algorithm 1, the authors' code)
     target_delay: 2     # the target critics' soft update every 2nd update (the paper's "target delay")
     ensemble_size: 5
@@ -146,7 +147,7 @@ algorithms:
 references:
   zero: {}
   classical:
-    ks: {gain: 16.0}    # a = clip(-gain * sensors): the best of benchmarks/tune_classical.py's grid
+    ks: {gain: 16.0}    # a = clip(-gain * sensors): the best of studies/tune_classical.py's grid
     gyre: {}            # head for the observed target at full speed
 
 robustness:
@@ -184,9 +185,8 @@ report:
 scales:
   paper: {}
   quick:
-    # Shorter training episodes (evaluation keeps the full ones; truncation bootstraps): more
-    # episodes, so more draws of mu, for the same steps and updates; and an early policy that
-    # drifts the KS mean or flies off the gyre is reset before it is far out of reach.
+    # The hour's preview. Every override and its measurement: docs/pipeline.md#what-each-scale-overrides.
+    # Shorter training episodes (evaluation keeps the full ones): more draws of mu for the same updates.
     envs:
       ks: {kwargs: {max_steps: 250}}
       gyre: {kwargs: {max_steps: 200}}
@@ -197,11 +197,8 @@ scales:
       updates_per_episode: {ks: 25, gyre: 100}
       eval_every: {ks: 25, gyre: 20}
     algorithms:
-      # Exploration, measured by benchmarks/study_budget.py (docs/pipeline.md, "What each scale overrides"): the TD3
-      # family explores with N(0, 0.3) (paper 0.1) and the ensembles' entropy coefficients learn at
-      # 1e-3 (paper 1e-4), which took KS after 4,975 updates from about -1,000 to -80..-290.
-      # Compute, for the hour: ensembles of 3 (paper 5; 0.6x the cost, KS returns within one
-      # seed's noise) updating their actors every 2nd update (halves the actor cost).
+      # Exploration N(0, 0.3) and entropy lr 1e-3: what learns KS in 5,000 updates (paper 0.1, 1e-4).
+      # Ensembles of 3 updating their actors every 2nd update: the hour's compute (paper 5, every update).
       td3: {explore_noise: 0.3}
       polyl0_td3: {explore_noise: 0.3}
       sunrise: {actor: {hidden: [256, 256]}, critic: {hidden: [256, 256]}, actor_lr: 3.0e-4, critic_lr: 3.0e-4,
@@ -212,17 +209,10 @@ scales:
                actor_lr: 1.0e-4, critic_lr: 3.0e-4, explore_noise: 0.3}
     robustness: {episodes: 10}
   long:
-    # The reproduction (issue 31): the paper's 5 seeds, 5 ensemble members and 20 sweep episodes;
-    # quick's episodes x3 on KS and, on the gyre, the budget at which the agents' studies became
-    # competent (925 episodes: 5 warm-up + 920 x 100 updates, benchmarks/results/
-    # study_budget_gyre_92k*.md). There the hypernetwork critics diverge after escapes from the
-    # box (2 of 2 HypEMBER seeds): they see 3 tanh(o / 3) on the gyre, which prevented it in two
-    # runs, not alone in long's HypEMBER seed 0; with HypEMBER's critics at the authors' 1e-4
-    # (train_ks.py; quick 3e-4) it trained 925 episodes without diverging, either alone diverged;
-    # with both, 4 of 5 seeds train without diverging, seed 2 begins to in its last third
-    # (docs/studies.md#obs_squash).
-    # About 10 h on 2 cores (68,334 CPU s of jobs, docs/speed.md): run in parts
-    # (docs/pipeline.md#a-run-in-parts).
+    # The reproduction: the paper's seeds, members and sweep episodes; quick's KS episodes x3, the
+    # gyre at the budget where the agents become competent; about 10 h on 2 cores, run in parts.
+    # obs_squash and HypEMBER's critic lr 1e-4 (the authors' code): keep the hypernetwork critics
+    # from diverging on the gyre (docs/studies.md#obs_squash).
     base: quick
     training:
       seeds: [0, 1, 2, 3, 4]
@@ -233,6 +223,24 @@ scales:
       hypember: {ensemble_size: 5, critic_lr: 1.0e-4, obs_squash: {gyre: 3.0}}
       hyperl: {obs_squash: {gyre: 3.0}}
     robustness: {episodes: 20}
+  wide:
+    # The width step: long on KS with about 4x the parameters and the ensembles' paper schedule, on
+    # long's evaluation episodes (docs/studies.md#the-width-step-on-ks); no residual blocks (their cost).
+    base: long
+    subset: {envs: [ks], algorithms: [sunrise, hypember, hyperl]}
+    algorithms:
+      sunrise: {actor: {hidden: [512, 512]}, critic: {hidden: [512, 512]}, policy_delay: 1, alpha_lr: 1.0e-4}
+      hypember: {actor: {trunk: [256], generated: [128]}, critic: {trunk: [256], generated: [128]},
+                 policy_delay: 1, alpha_lr: 1.0e-4}
+      hyperl: {actor: {trunk: [256], generated: [128]}, critic: {trunk: [256], generated: [128]}}
+  explore:
+    # The TD3 family at long's widths with the paper's exploration noise N(0, 0.1), on long's KS episodes.
+    base: long
+    subset: {envs: [ks], algorithms: [td3, polyl0_td3, hyperl]}
+    algorithms:
+      td3: {explore_noise: 0.1}
+      polyl0_td3: {explore_noise: 0.1}
+      hyperl: {explore_noise: 0.1}
   smoke:
     envs:
       ks: {kwargs: {max_steps: 60, burn_in: 20.0}, eval_kwargs: {max_steps: 60}}

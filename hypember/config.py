@@ -14,9 +14,9 @@ from pathlib import Path
 
 import yaml
 
-from hypember import schema, selections as sel
+from hypember import registry, schema
+from hypember import selections as sel
 from hypember.digest import digest  # noqa: F401  (hc.digest: the Snakefile's and the rules')
-
 
 
 class ConfigError(ValueError):
@@ -100,16 +100,41 @@ def _consistency_errors(config: dict):
                    f"episodes leave none of training.episodes.{env} = {episodes} to learn in")
 
 
+def with_families(raw: dict) -> dict:
+    """`raw` with each algorithm's family from its agent's registry entry (hypember.registry),
+    after importing the `plugins:` that register more agents; config.yaml does not set it."""
+    registry.import_plugins(raw.get("plugins"))
+    raw = copy.deepcopy(raw)
+    for where, algorithms in [("algorithms", raw.get("algorithms") or {}),
+                              *((f"scales.{n}.algorithms", s.get("algorithms") or {})
+                                for n, s in (raw.get("scales") or {}).items() if isinstance(s, dict))]:
+        for name, block in algorithms.items():
+            if where == "algorithms" and name not in registry.AGENTS and isinstance(name, str) \
+                    and schema.errors(name, "algo_name") == []:
+                raise ConfigError(f"config key 'algorithms.{name}': unknown agent name {name!r}; "
+                                  f"choose one of {list(registry.AGENTS)} (or register yours: "
+                                  "hypember.registry.register, in a module of config.yaml's plugins)")
+            family = registry.AGENTS[name].family if name in registry.AGENTS else None
+            if isinstance(block, dict) and family and block.get("family", family) != family:
+                raise ConfigError(f"config key '{where}.{name}.family': {block['family']!r}, but an "
+                                  f"agent's family is its registry entry's ({family!r}; hypember.registry)")
+    for name, block in (raw.get("algorithms") or {}).items():
+        if isinstance(block, dict) and name in registry.AGENTS:
+            block["family"] = registry.AGENTS[name].family
+    return raw
+
+
 def resolve(raw: dict, scale: str | None = None, check_schema: bool = True) -> dict:
     """The config of one scale: validated base, scale overlay merged in, validated again
     (`check_schema=False` only merges: for a config already validated unchanged)."""
+    raw = with_families(raw)
     if check_schema:
         validate(raw, "config.yaml")
     scale = scale or raw["scale"]
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scale': unknown scale '{scale}'; "
                           f"choose one of {sorted(raw['scales'])}")
-    config = apply_scale(raw, scale)
+    config = apply_subset(apply_scale(raw, scale))
     if check_schema:
         validate({**config, "scales": raw["scales"]}, f"scale '{scale}'")
     return config
@@ -131,6 +156,8 @@ def other_scale_problems(raw: dict, scale: str) -> list[str]:
 def apply_scale(raw: dict, scale: str, _seen: tuple = ()) -> dict:
     """The base config with scale `scale`'s overlay deep-merged in; a scale with `base: <other>`
     is merged onto that scale instead (e.g. `long` is `quick` with more episodes)."""
+    if not _seen:
+        raw = with_families(raw)
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scales.{_seen[-1]}.base': unknown scale '{scale}'" if _seen
                           else f"config key 'scale': unknown scale '{scale}'")
@@ -142,6 +169,37 @@ def apply_scale(raw: dict, scale: str, _seen: tuple = ()) -> dict:
             else {k: v for k, v in raw.items() if k != "scales"})
     config = deep_merge(base, overlay, f"scales.{scale}")
     config["scale"] = scale
+    return config
+
+
+def apply_subset(config: dict) -> dict:
+    """`config` with only the environments and algorithms that `subset` names (null: all), and
+    every per-environment map and case list cut to them (a full config is returned as it is, so
+    that the checks still see a map's unknown keys)."""
+    config = copy.deepcopy(config)
+    for key in ("envs", "algorithms"):
+        chosen = config["subset"][key]
+        unknown = [name for name in chosen or () if name not in config[key]]
+        if unknown:
+            raise ConfigError(f"config key 'subset.{key}': unknown name(s) {unknown} "
+                              f"({key} has {sorted(config[key])})")
+    if config["subset"]["envs"] is not None:
+        envs = config["subset"]["envs"]
+        config["envs"] = {e: config["envs"][e] for e in envs}
+        for key in ("episodes", "updates_per_episode", "eval_every"):
+            config["training"][key] = {e: v for e, v in config["training"][key].items() if e in envs}
+        for name, per_env in config["references"].items():
+            config["references"][name] = {e: v for e, v in per_env.items() if e in envs}
+        for block in (config["agent_defaults"], *config["algorithms"].values()):
+            for key in PER_ENV_HPARAMS:
+                if isinstance(block.get(key), dict):
+                    block[key] = {e: v for e, v in block[key].items() if e in envs}
+        config["cases"] = {e: case for e, case in config["cases"].items() if e in envs}
+    if config["subset"]["algorithms"] is not None:
+        config["algorithms"] = {a: config["algorithms"][a] for a in config["subset"]["algorithms"]}
+        cases = {e: {**case, "algos": [a for a in case["algos"] if a in config["algorithms"]]}
+                 for e, case in config["cases"].items()}
+        config["cases"] = {e: case for e, case in cases.items() if case["algos"]}
     return config
 
 
@@ -182,8 +240,9 @@ def reference(config: dict, name: str, env: str) -> dict:
 
 
 def headline_selection(config: dict, algo: str) -> str:
-    """The selection an agent is shown with: HypEMBER's UA at the headline lambda, else mean."""
-    if algo != "hypember":
+    """The selection an agent is shown with (its registry entry's: HypEMBER's UA at the headline
+    lambda); mean for the others and the reference controllers."""
+    if algo not in registry.AGENTS or registry.AGENTS[algo].headline != "ua":
         return sel.MEAN
     return sel.ua(config["robustness"]["headline_lambda"])
 
@@ -202,6 +261,11 @@ def agent_hparams(config: dict, algo: str, seed: int, env: str) -> dict:
     return hp
 
 
+def plugins(config: dict) -> dict:
+    """A job's `plugins` entry, where the config has plugins (the modules registering its agents)."""
+    return {"plugins": list(config["plugins"])} if config.get("plugins") else {}
+
+
 def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
     """The slice of the config one training run depends on."""
     per_env = ("episodes", "updates_per_episode", "eval_every")
@@ -211,7 +275,7 @@ def train_job(config: dict, env: str, algo: str, seed: int) -> dict:
             **{k: config["training"][k][env] for k in per_env}, **training,
             "eval_env_kwargs": eval_env_kwargs(config, env),
             "eval_selections": training_selections(config, algo),
-            "agent": agent_hparams(config, algo, seed, env)}
+            "agent": agent_hparams(config, algo, seed, env), **plugins(config)}
 
 
 def reference_eval_job(config: dict, env: str, name: str) -> dict:
@@ -238,7 +302,7 @@ def sweep_job(config: dict, env: str, algo: str, seed, scenario: str) -> dict:
     job = {"scale": config["scale"], "env": env, "env_class": config["envs"][env]["class"],
            "algo": algo, "seed": seed, "scenario": scenario, "levels": rob["levels"], "episodes": rob["episodes"],
            "eval_seed": rob["seed"], "selections": selections(config, algo),
-           "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+           "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"], **plugins(config)}
     if algo in config["references"]:
         job["reference"] = reference(config, algo, env)
     return job
@@ -251,7 +315,7 @@ def case_job(config: dict, env: str, algo: str) -> dict:
            "algo": algo, "seed": config["training"]["seeds"][0], **case,
            "selection": headline_selection(config, algo),
            "ensemble": is_ensemble(config, algo),
-           "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"]}
+           "env_kwargs": eval_env_kwargs(config, env), "runtime": config["runtime"], **plugins(config)}
     if algo in config["references"]:
         job["reference"] = reference(config, algo, env)
     return job

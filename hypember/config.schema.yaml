@@ -5,7 +5,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: hypember experiment configuration
 type: object
 additionalProperties: false
-required: [scale, runtime, envs, training, agent_defaults, algorithms, references, robustness, cases, report, scales]
+required: [scale, subset, plugins, runtime, envs, training, agent_defaults, algorithms, references, robustness, cases, report, scales]
 
 $defs:
   pos: {type: number, exclusiveMinimum: 0}
@@ -22,7 +22,7 @@ $defs:
     additionalProperties: false
     required: [class, kwargs, eval_kwargs]
     properties:
-      class: {type: string, pattern: "^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$"}   # module:Class, an EnvSpec
+      class: {type: string, pattern: "^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$"}   # module:Class, an BatchedEnv
       kwargs: {type: object}       # checked by the environment's constructor
       eval_kwargs: {type: object}
   name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}   # a wildcard and a file name
@@ -143,6 +143,14 @@ $defs:
 
 properties:
   scale: {type: string}
+  plugins: {type: array, items: {type: string, pattern: "^[A-Za-z_][A-Za-z0-9_.]*$"}}   # modules registering agents
+  subset:   # what a run trains and evaluates: null for all of envs / algorithms, else the names
+    type: object
+    additionalProperties: false
+    required: [envs, algorithms]
+    properties:
+      envs: {oneOf: [{type: "null"}, {type: array, items: {$ref: "#/$defs/name"}, minItems: 1, uniqueItems: true}]}
+      algorithms: {oneOf: [{type: "null"}, {type: array, items: {$ref: "#/$defs/algo_name"}, minItems: 1, uniqueItems: true}]}
   runtime:
     type: object
     additionalProperties: false

@@ -5,7 +5,7 @@
 
 - ``zero``: no actuation.
 - ``classical``: the controller an engineer writes first, which each environment declares
-  (``EnvSpec.classical``, its settings ``classical_settings``), clipped to the action bounds. KS:
+  (``BatchedEnv.classical``, its settings ``classical_settings``), clipped to the action bounds. KS:
   proportional feedback on the sensors, a = -gain * sensors; gyre: head for the observed target
   at full speed, a = (dx, dy) / |(dx, dy)|.
 
@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hypember.envs import EnvSpec, vec_class
+from hypember import registry
+from hypember.envs import BatchedEnv, vec_class
 
-REFERENCES = ("zero", "classical")  # the names on the cubes' algo coordinate
+REFERENCES = tuple(registry.REFERENCES)  # the names on the cubes' algo coordinate
 
 
 class Reference:
@@ -53,7 +54,7 @@ def make(name: str, env_name: str, action_space, **settings) -> Reference:
         expected, law = (), None
     else:
         spec = vec_class(env_name)
-        if spec.classical is EnvSpec.classical:
+        if spec.classical is BatchedEnv.classical:
             raise ValueError(f"reference 'classical' has no control law for env {env_name!r}: "
                              f"its class {spec.__name__} defines no classical()")
         law, expected = spec.classical, spec.classical_settings

@@ -12,7 +12,6 @@ import datetime
 import functools
 import importlib.metadata
 import json
-import os
 import subprocess
 from pathlib import Path
 
@@ -20,7 +19,7 @@ import numpy as np
 import torch
 import xarray as xr
 
-from hypember import runtime
+from hypember import atomic, runtime
 from hypember.digest import digest
 
 ENGINE = "h5netcdf"
@@ -78,15 +77,14 @@ KNOWN = {
 @functools.cache
 def git_commit() -> str:
     """Commit of the project checkout, with "-dirty" for uncommitted changes to tracked files
-    outside results/ and .snakemake/ (a run rewrites the committed cubes and figures there, and
-    Snakemake the records of long's jobs); "unknown" without git."""
+    outside reference/ (evidence being added is not code); "unknown" without git."""
     if not (ROOT / ".git").exists():
         return "unknown"
     git = ["git", "-C", str(ROOT)]
     try:
         head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
         changed = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                  ":(exclude)results", ":(exclude).snakemake"],
+                                  ":(exclude)reference"],
                                  capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -172,7 +170,7 @@ def write(ds: xr.Dataset, path, *, config=None, title="hypember result", scale=N
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     ds = _annotate(ds.drop_encoding())  # encodings read from a source file may not fit the new data
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
     history = f"{stamp} written by hypember.cube.write"
     fresh = provenance(config, scale=scale, device=device, wall_time_s=wall_time_s)
     kept = {k: v for k, v in ds.attrs.items()  # provenance of merged inputs is not this file's
@@ -180,12 +178,8 @@ def write(ds: xr.Dataset, path, *, config=None, title="hypember result", scale=N
     ds.attrs = {**kept,
                 "Conventions": "CF-1.8", "title": title,
                 "history": "\n".join(filter(None, [ds.attrs.get("history"), history])), **fresh}
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with atomic.write(path) as tmp:
         ds.to_netcdf(tmp, engine=ENGINE)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
 
 

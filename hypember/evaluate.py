@@ -4,10 +4,11 @@ Common random numbers: the evaluation episodes (mu, initial field / start and ta
 once from `seed` by a vector env of `episodes` environments and pinned into every
 (level, selection) block through reset options (the env's `pinned_episodes`: KS starts from the
 drawn post-burn-in field with `burn_in = 0`, which also burns in only once), so every agent,
-scenario, level and selection sees the same episodes. Each level is one perturbed vector env of selections x episodes environments;
-the perturbation streams are seeded by `seed` too, so their standard-normal draws are the same at
-every level (the noise only scales with the level) and for every selection within a level (each
-selection's block replays the same draws: "UA vs mean" and the lambdas are paired comparisons).
+scenario, level and selection sees the same episodes. Each level is one perturbed vector env of
+selections x episodes environments; the perturbation streams are seeded by `seed` too, so their
+standard-normal draws are the same at every level (the noise only scales with the level) and for
+every selection within a level (each selection's block replays the same draws: "UA vs mean" and the
+lambdas are paired comparisons).
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from hypember.selections import act_kwargs
 from hypember.envs import make_vec
 from hypember.envs.perturb import perturb, scenario_levels
+from hypember.selections import act_kwargs
 
 
 def episode_options(env_name, env_kwargs, *, episodes, seed):

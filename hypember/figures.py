@@ -11,15 +11,22 @@ from pathlib import Path
 
 import numpy as np
 
-from hypember import selections, stats
-from hypember.controllers import REFERENCES
+from hypember import registry, selections, stats
 from hypember.envs import vec_class
 
-AGENT_LABELS = {"td3": "TD3", "hyperl": "HypeRL", "polyl0_td3": "PolyL0-TD3", "sunrise": "SUNRISE",
-                "hypember": "HypEMBER"}  # in the order of the paper's figures
-REFERENCE_LABELS = {"zero": "zero action", "classical": "classical"}
-# references are dashed and grey/black, never a colour an agent could have
-REFERENCE_STYLES = {"zero": {"color": "0.55", "ls": "--"}, "classical": {"color": "black", "ls": "--"}}
+REFERENCE_STYLES = {name: style for name, (_, style) in registry.REFERENCES.items()}
+def load_cube(path):
+    """A merged cube, read whole (xr.load_dataset: no file kept open), with the plugins of the run
+    that made it imported, so that its agents have their registered names."""
+    import json
+
+    import xarray as xr
+
+    ds = xr.load_dataset(path, engine="h5netcdf")
+    registry.import_plugins(json.loads(ds.attrs.get("config", "{}")).get("plugins"))
+    return ds
+
+
 def env_label(name: str) -> str:
     """An environment's display name: its class's `label`, or the name if it is not registered."""
     try:
@@ -29,23 +36,27 @@ def env_label(name: str) -> str:
 
 
 def label(algo: str) -> str:
-    """An agent's or reference controller's display name (a user's own agent keeps its name)."""
-    return AGENT_LABELS.get(algo, REFERENCE_LABELS.get(algo, algo))
+    """An agent's or reference controller's display name (a name the registry lacks is its own)."""
+    algo = str(algo)
+    if algo in registry.AGENTS:
+        return registry.AGENTS[algo].label
+    return registry.REFERENCES[algo][0] if algo in registry.REFERENCES else algo
 
 
 def is_reference(algo: str) -> bool:
-    return str(algo) in REFERENCES
+    return str(algo) in registry.REFERENCES
 
 
 def split_references(names) -> tuple[list, list]:
     """(the agents in the paper's order, the reference controllers in REFERENCES' order)."""
     names = [str(n) for n in names]
-    return in_order([n for n in names if not is_reference(n)]), [r for r in REFERENCES if r in names]
+    return in_order([n for n in names if not is_reference(n)]), [r for r in registry.REFERENCES if r in names]
 
 
-def in_order(names, order=tuple(AGENT_LABELS)) -> list:
-    """`names` in `order`; names not in it (a user's own agent or condition) after, as given."""
-    names = [str(n) for n in names]
+def in_order(names, order=None) -> list:
+    """`names` in `order` (default: the registry's agents, the paper's five first); names not in
+    it (a condition, an unregistered name) after, as given."""
+    names, order = [str(n) for n in names], tuple(registry.AGENTS) if order is None else order
     return [n for n in order if n in names] + [n for n in names if n not in order]
 
 
@@ -94,12 +105,18 @@ def summary_along(da, dim: str):
     return pd.DataFrame(rows, index=pd.Index(da[dim].values, name=dim))
 
 
-def training_reward(returns, last_fraction: float):
-    """Per-seed training reward (Tables 1, 3): the mean return of each seed's last `last_fraction`
-    of episodes (rounded half up, at least one). `returns` (..., episode), episodes past the run's
-    end dropped. Returns (the rewards, dims of `returns` but episode; the episodes averaged)."""
+def last_episodes(returns, last_fraction: float):
+    """The last `last_fraction` of the episodes of `returns` (..., episode; episodes past the run's
+    end dropped), rounded half up, at least one: what the training reward averages."""
     last = max(1, math.floor(last_fraction * returns.sizes["episode"] + 0.5))
-    return returns.isel(episode=slice(-last, None)).mean("episode"), last
+    return returns.isel(episode=slice(-last, None))
+
+
+def training_reward(returns, last_fraction: float):
+    """Per-seed training reward (Tables 1, 3): the mean return of each seed's `last_episodes`.
+    Returns (the rewards, dims of `returns` but episode; the episodes averaged)."""
+    last = last_episodes(returns, last_fraction)
+    return last.mean("episode"), last.sizes["episode"]
 
 
 @dataclass
@@ -115,7 +132,7 @@ class Curve:
     reference: str | None = None
 
     @classmethod
-    def of(cls, name, summary, x=None, reference=None) -> "Curve":
+    def of(cls, name, summary, x=None, reference=None) -> Curve:
         """From a summary_along table (x: its index unless given)."""
         x = np.asarray(summary.index if x is None else x, dtype=float)
         return cls(name, x, summary["mean"].to_numpy(), summary["ci_low"].to_numpy(),
@@ -251,7 +268,7 @@ def _mark_edges(ax, x, y, low, high, colour, most: int = 12) -> None:
 
 def plot_cases(spec, ds, case: dict, env_kwargs: dict, save) -> None:
     """Draw an environment's fixed-case figures from its case cube `ds` with the function that its
-    spec (an EnvSpec class) names in `case_plot` ('module:function'; "" draws nothing);
+    spec (a BatchedEnv class) names in `case_plot` ('module:function'; "" draws nothing);
     `save(fig, name)` writes each of the spec's `case_figures`."""
     if not spec.case_plot:
         return

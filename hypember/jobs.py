@@ -4,6 +4,8 @@ the pre-flight check of a config (`preflight`), which builds what the jobs will 
 Each job takes the job's slice of config.yaml (`hypember.config.train_job`, `sweep_job`, `case_job`,
 `reference_eval_job`) and its file paths, writes its result through `hypember.cube.write` and
 returns it. A job of a reference controller (its slice has a `reference` entry) needs no model.
+A job is a process of its own, so it tunes glibc's allocator for it (`runtime.tune_allocator`: no
+change to any number, 12 % off an ensemble update); the library never does so unasked.
 """
 from __future__ import annotations
 
@@ -14,9 +16,8 @@ from pathlib import Path
 import gymnasium as gym
 import xarray as xr
 
-from hypember import agents, controllers, cube, evaluate, selections, train
+from hypember import agents, controllers, cube, envs, evaluate, registry, runtime, selections, train
 from hypember import config as hc
-from hypember import envs
 from hypember.envs import constructor_args, make_vec, vec_class
 
 
@@ -40,6 +41,8 @@ def evaluator(job: dict) -> evaluate.Evaluator:
 
 def train_run(job: dict, curve, model, checkpoint=None) -> xr.Dataset:
     """Train one agent (resuming from `checkpoint`), write its curve and model; the curve."""
+    runtime.tune_allocator()
+    registry.import_plugins(job.get("plugins"))  # the modules registering its agent
     env = gym.make(envs.register(job["env"], job["env_class"]).gym_id, **job["env_kwargs"])
     agent = agents.make(job["algo"], env.observation_space, env.action_space, **job["agent"])
     started = time.time()
@@ -70,6 +73,8 @@ def reference_eval(job: dict, output) -> xr.Dataset:
 
 def sweep(job: dict, model, output) -> xr.Dataset:
     """One robustness sweep: every level and selection of one scenario, all episodes batched."""
+    runtime.tune_allocator()
+    registry.import_plugins(job.get("plugins"))  # the modules registering its agent
     started = time.time()
     ds = evaluate.sweep(policy(job, model), job["env"], job["env_kwargs"], scenario=job["scenario"],
                         levels=job["levels"], selections=job["selections"],
@@ -84,6 +89,8 @@ def sweep(job: dict, model, output) -> xr.Dataset:
 def case(job: dict, model, output) -> xr.Dataset:
     """One agent on the fixed case of one env under every condition (and, for an ensemble, the
     Q over the env's `case_map`: the gyre's domain)."""
+    runtime.tune_allocator()
+    registry.import_plugins(job.get("plugins"))  # the modules registering its agent
     agent = policy(job, model)
     reset = dict(job["reset"])
     reset_seed = reset.pop("seed")
@@ -122,10 +129,15 @@ def q_map(agent, points: envs.CaseMap, selection: str = selections.MEAN) -> xr.D
 
 def preflight(config: dict) -> None:
     """What the schema cannot see, checked by the code that will use it, before any job starts:
-    every algorithm's hyperparameters are validated, every environment's class is registered and
+    the runtime's device exists on this machine, every algorithm's hyperparameters are validated, every
+    environment's class is registered and
     built with its training and its evaluation kwargs (all of its constructor arguments given),
     every fixed case's reset options are tried on its environment, and every reference controller
     is built for every environment."""
+    try:  # the machine: "cuda" where there is none fails here, not in the first job's log
+        runtime.resolve_device(config["runtime"]["device"])
+    except ValueError as err:
+        raise hc.ConfigError(f"config key 'runtime.device': {err}") from err
     for algo, env in itertools.product(config["algorithms"], config["envs"]):
         try:
             agents.validate_hparams(algo, hc.agent_hparams(config, algo, seed=0, env=env))

@@ -1,7 +1,7 @@
 """The machine: device, precision, threads, allocator, compiler, and the CPU that the cubes record.
 
 Nothing here changes what is computed, only where and how fast: an agent calls `prepare` once at
-construction; `hypember.cube` records the CPU probes in every file's provenance, because results
+construction, a job `tune_allocator`; `hypember.cube` records the CPU probes in every file's provenance, because results
 are bit-identical per CPU kind (another CPU rounds differently from the first update on).
 """
 from __future__ import annotations
@@ -27,19 +27,16 @@ def resolve_device(device: str) -> torch.device:
 
 
 def prepare(device: str, precision: str, threads: int | None, who: str) -> torch.device:
-    """Set torch's thread count (None: leave it), resolve `device`, tune the allocator on the CPU,
-    and warn where bf16 `precision` would be emulated; returns the device. `who` names the caller
-    in the warning."""
+    """Set torch's thread count (None: leave it), resolve `device`, and warn where bf16 `precision`
+    would be emulated; returns the device. `who` names the caller in the warning."""
     if threads is not None:
         torch.set_num_threads(threads)
     resolved = resolve_device(device)
-    if resolved.type == "cpu":
-        tune_allocator()
     if precision == "bf16" and resolved.type == "cpu" and not native_bf16():
         warnings.warn(f"{who}: precision bf16 on a CPU without oneDNN bf16 kernels "
                       f"(capability {torch.backends.cpu.get_cpu_capability()}): its matrix "
                       "products are emulated, 12-25x slower than fp32 on the CPU measured "
-                      "(docs/speed.md); runtime.precision fp32 is faster here", stacklevel=3)
+                      "(docs/performance.md); runtime.precision fp32 is faster here", stacklevel=3)
     return resolved
 
 
@@ -63,7 +60,8 @@ def tune_allocator() -> bool:
     The ensembles allocate many 1-30 MB activations per update; by default glibc maps and unmaps
     each one, and every update then pays the page faults of first-touching fresh memory (measured:
     ReLU forward/backward on (5, 256, 256) 2-3x slower, a quick SUNRISE update about 12 % slower).
-    Process-wide, once, Linux/glibc only; set HYPEMBER_NO_MALLOPT=1 to skip it.
+    Process-wide, once, Linux/glibc only, so opt-in: the pipeline's jobs (`hypember.jobs`) and the
+    benchmarks call it, a library user may; set HYPEMBER_NO_MALLOPT=1 to skip it.
     """
     global _ALLOCATOR_TUNED
     if _ALLOCATOR_TUNED:

@@ -126,6 +126,23 @@ def paired(a, b, **bootstrap) -> dict:
             "above": int((per_seed > 0).sum()), "seeds": int(per_seed.size)}
 
 
+def probability_of_improvement(a, b) -> float:
+    """P(X > Y) for two (seed, episode) arrays (b may be one seed or a number): over every pair of
+    seed means, the share where a's is above b's, ties counting half (rliable's definition,
+    Agarwal et al. 2021: the Mann-Whitney U statistic over n_a n_b)."""
+    def seed_means(x):
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        with np.errstate(invalid="ignore"):
+            m = np.array([np.nanmean(row) if np.isfinite(row).any() else np.nan for row in x])
+        return m[np.isfinite(m)]
+    x, y = seed_means(a), seed_means(b)
+    if not (x.size and y.size):
+        return np.nan
+    greater = (x[:, None] > y[None, :]).mean()
+    ties = (x[:, None] == y[None, :]).mean()
+    return float(greater + 0.5 * ties)
+
+
 def sign_test(k: int, n: int) -> float:
     """Two-sided sign test: the chance that at least max(k, n - k) of n seeds agree in sign when
     each is equally likely above or below zero (n = 3, all agreeing: 0.25; n = 5: 0.0625)."""

@@ -67,7 +67,8 @@ def _log_line(row, rows, evals, episodes, elapsed):
 def _to_dataset(rows):
     keys = list(dict.fromkeys(k for r in rows for k in r if k != "episode"))
     data = {k: ("episode", np.array([r.get(k, np.nan) for r in rows]),
-                {"long_name": f"{k.replace('_', ' ')}, mean over the episode's updates"} if k not in EPISODE_KEYS else {})
+                {"long_name": f"{k.replace('_', ' ')}, mean over the episode's updates"}
+                if k not in EPISODE_KEYS else {})
             for k in keys}
     return xr.Dataset(data, coords={"episode": np.array([r["episode"] for r in rows], dtype=np.int64)})
 

@@ -56,6 +56,20 @@ def run_snakemake(project: Path, *args: str, cores: int = 2, check: bool = True,
     return done
 
 
+def run_with_config(dest: Path, config: dict) -> Path:
+    """The pipeline, in a copy of the project at `dest` whose config.yaml is `config`, with this
+    folder on PYTHONPATH (a test module's environment class or agent plugin is importable by the
+    jobs); returns the scale's results folder."""
+    import yaml
+
+    project = copy_project(dest)
+    (project / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    here = os.path.dirname(__file__)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [here, os.environ.get("PYTHONPATH")]))}
+    run_snakemake(project, env=env)
+    return project / "results" / config["scale"]
+
+
 def cube_schema(path: Path) -> dict:
     """What must agree between two runs of the same config: dims, coords (with values), variables
     (with their dims, dtype kind and CF attributes) and the global attribute names."""
@@ -145,9 +159,23 @@ def xdist_group(item) -> str | None:
     return None
 
 
+# Each test's kind, by its module (pyproject.toml's markers): `pytest -m unit` is the fast loop.
+KINDS = {"physics": ("test_ks.py", "test_gyre.py"),
+         "learning": ("test_learning.py", "test_ks_learning.py"),
+         "pipeline": ("test_pipeline.py", "test_faults.py", "test_slurm.py", "test_new_env.py",
+                      "test_new_agent.py")}
+
+
+def kind(item) -> str:
+    if item.path.suffix == ".ipynb":
+        return "notebook"
+    return next((k for k, files in KINDS.items() if item.path.name in files), "unit")
+
+
 @pytest.hookimpl(tryfirst=True)  # before the other plugins see the order (xdist reads the groups after)
 def pytest_collection_modifyitems(items):
     for item in items:
+        item.add_marker(getattr(pytest.mark, kind(item)))
         if group := xdist_group(item):
             item.add_marker(pytest.mark.xdist_group(group))
     # the slow tests (a minute or more each) first, so that no worker is left with one at the end;

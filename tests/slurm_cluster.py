@@ -111,7 +111,7 @@ class SlurmCluster:
 
     # ---------------------------------------------------------------- start / stop
     @classmethod
-    def start(cls, cpus: int = 2, memory_mb: int | None = None, timeout: float = 60) -> "SlurmCluster":
+    def start(cls, cpus: int = 2, memory_mb: int | None = None, timeout: float = 60) -> SlurmCluster:
         missing = missing_binaries()
         if missing:
             raise SlurmUnavailable(f"Slurm/munge not installed (missing {', '.join(missing)}; "
@@ -198,7 +198,7 @@ class SlurmCluster:
                 os.kill(proc.pid, signal.SIGKILL)
                 proc.wait(timeout=10)
 
-    def __enter__(self) -> "SlurmCluster":
+    def __enter__(self) -> SlurmCluster:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -5,7 +5,8 @@ import json
 import pytest
 import yaml
 
-from hypember import config as hc, jobs
+from hypember import config as hc
+from hypember import jobs
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +103,8 @@ def test_a_typo_in_a_network_spec_names_the_spec_and_the_word(raw):
     (lambda c: c["cases"]["gyre"]["reset"].pop("target"), "cases.gyre.reset", "needs ['target'] pinned"),
     (lambda c: c["envs"]["ks"].update({"class": "hypember.envs.gyre:GyreVecEnv"}), "envs.ks.class",
      "whose name is 'ks'"),
-    (lambda c: c["envs"]["ks"].update({"class": "hypember.envs.ks:KSSolver"}), "envs.ks.class", "an EnvSpec subclass"),
+    (lambda c: c["envs"]["ks"].update({"class": "hypember.envs.ks:KSSolver"}), "envs.ks.class",
+     "a BatchedEnv subclass"),
     (lambda c: c["envs"]["ks"].update({"class": "hypember.envs.nowhere:KSVecEnv"}), "envs.ks.class", "nowhere"),
     (lambda c: c["algorithms"]["td3"].update(critic={"type": "hyper", "trunk": [8], "blocks": 0, "generated": [4]}),
      "algorithms.td3", "'critic.type': td3 trains a 'mlp' network"),
@@ -165,14 +167,13 @@ def test_schema_and_agents_give_the_same_verdict_on_every_limit(raw, algo, path,
     assert (schema_accepts, agent_accepts) == (accepted, accepted)
 
 
-def test_wrong_family_is_rejected_before_any_job(raw):
+def test_an_agents_family_is_its_registry_entrys_not_a_config_value(raw):
     message = error_of(raw, lambda c: c["algorithms"]["td3"].update(family="sunrise"))
-    assert "algorithms.td3" in message  # the schema: a sunrise's keys are missing
+    assert "'algorithms.td3.family'" in message and "registry entry's ('td3'" in message
     bad = copy.deepcopy(raw)  # complete and consistent, but not what the name td3 means
     bad["algorithms"]["td3"] = copy.deepcopy(raw["algorithms"]["sunrise"])
-    with pytest.raises(hc.ConfigError) as info:
-        jobs.preflight(hc.resolve(bad, "paper"))
-    assert "'algorithms.td3'" in str(info.value) and "'family' must be 'td3'" in str(info.value)
+    message = error_of(bad, lambda c: None)
+    assert "'algorithms.td3'" in message and "explore_noise" in message  # a TD3's keys are missing
 
 
 def test_scales_resolve_and_only_override(raw):
@@ -231,11 +232,13 @@ def test_notebook_hash_ignores_outputs_and_metadata(tmp_path):
     assert hc.notebook_code_hash(copy_path) != hc.notebook_code_hash(source)
 
 
-def test_the_figures_label_only_agents_the_package_builds():
-    from hypember import agents
-    from hypember.figures import AGENT_LABELS
+def test_every_registered_name_has_one_display_name_and_the_figures_use_it():
+    from hypember import registry
+    from hypember.figures import label
 
-    assert set(AGENT_LABELS) <= set(agents.NAMES)  # a display name is optional
+    names = [*registry.AGENTS, *registry.REFERENCES]
+    assert len({label(n) for n in names}) == len(names)
+    assert label("hypember") == "HypEMBER" and label("zero") == "zero action" and label("mine") == "mine"
 
 
 def test_a_scale_can_be_based_on_another(raw):
@@ -252,3 +255,30 @@ def test_a_scale_can_be_based_on_another(raw):
         bad["scales"]["long"]["base"] = base
         with pytest.raises(hc.ConfigError, match=key):
             hc.resolve(bad, "long")
+
+
+def test_a_subset_keeps_only_its_environments_and_algorithms_and_their_maps(raw):
+    wide = hc.resolve(raw, "wide")
+    assert list(wide["envs"]) == ["ks"] and list(wide["algorithms"]) == ["sunrise", "hypember", "hyperl"]
+    assert set(wide["training"]["episodes"]) == {"ks"} and set(wide["references"]["classical"]) == {"ks"}
+    assert wide["cases"]["ks"]["algos"] == ["hypember", "sunrise", "hyperl"] and "gyre" not in wide["cases"]
+    explore = hc.resolve(raw, "explore")
+    assert explore["cases"]["ks"]["algos"] == ["hyperl"]   # the case list cut to the subset
+    # the jobs of a subset are its base's but for what the scale changes: long's evaluation
+    long = hc.resolve(raw, "long")
+    assert hc.sweep_job(wide, "ks", "hyperl", 0, "measurement") == {
+        **hc.sweep_job(long, "ks", "hyperl", 0, "measurement"), "scale": "wide"}
+
+
+def test_a_subset_naming_what_does_not_exist_names_the_key(raw):
+    message = error_of(raw, lambda c: c["subset"].update(algorithms=["td3", "td4"]))
+    assert "subset.algorithms" in message and "td4" in message
+
+
+def test_a_device_this_machine_lacks_is_named_before_any_job(raw, monkeypatch):
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    config = hc.resolve({**raw, "runtime": {**raw["runtime"], "device": "cuda"}}, "smoke")
+    with pytest.raises(hc.ConfigError, match=r"runtime\.device.*no CUDA device is available"):
+        jobs.preflight(config)

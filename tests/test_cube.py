@@ -155,16 +155,14 @@ def test_training_reward_is_each_seeds_mean_over_its_last_episodes():
     assert last == 1 and per_seed.values.tolist() == [3.0, 23.0]
 
 
-def test_a_runs_own_results_do_not_make_its_commit_dirty_but_code_changes_do(tmp_path, monkeypatch):
+def test_evidence_being_added_does_not_make_a_commit_dirty_but_code_changes_do(tmp_path, monkeypatch):
     import subprocess
 
     def git(*args):
         subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
 
-    (tmp_path / "results").mkdir()
-    (tmp_path / "results" / "cube.nc").write_text("old")
-    (tmp_path / ".snakemake" / "metadata").mkdir(parents=True)
-    (tmp_path / ".snakemake" / "metadata" / "record").write_text("old")
+    (tmp_path / "reference" / "long").mkdir(parents=True)
+    (tmp_path / "reference" / "long" / "cube.nc").write_text("old")
     (tmp_path / "code.py").write_text("x = 1\n")
     git("init", "-q")
     git("add", ".")
@@ -177,8 +175,7 @@ def test_a_runs_own_results_do_not_make_its_commit_dirty_but_code_changes_do(tmp
 
     clean = commit()
     assert len(clean) == 40 and not clean.endswith("-dirty")
-    (tmp_path / "results" / "cube.nc").write_text("rewritten by the run")
-    (tmp_path / ".snakemake" / "metadata" / "record").write_text("rewritten by Snakemake")
+    (tmp_path / "reference" / "long" / "cube.nc").write_text("a sitting's jobs, added")
     (tmp_path / "untracked.txt").write_text("")
     assert commit() == clean
     (tmp_path / "code.py").write_text("x = 2\n")

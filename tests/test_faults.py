@@ -23,11 +23,9 @@ import pytest
 import torch
 import xarray as xr
 import yaml
+from conftest import copy_project, copy_with_results, job_counts, kill_tree, run_snakemake, snakemake_cmd, wait_for
 
 from hypember import config as hc
-
-from conftest import (copy_project, copy_with_results, job_counts, kill_tree, run_snakemake,
-                      snakemake_cmd, wait_for)
 
 SMOKE = ("--config", "scale=smoke")
 ENV, ALGO = "gyre", "td3"
@@ -262,7 +260,7 @@ def test_sigint_during_sweeps_leaves_no_partial_file_and_the_rerun_only_finishes
         proc.wait(timeout=120)
     except subprocess.TimeoutExpired:
         kill_tree(proc)
-        raise AssertionError("snakemake did not stop within 120 s of SIGINT")
+        raise AssertionError("snakemake did not stop within 120 s of SIGINT") from None
     finished = {s: (project / s).stat().st_mtime_ns for s in SWEEPS if (project / s).exists()}
     assert finished and len(finished) < len(SWEEPS)
 

@@ -7,7 +7,13 @@ from gymnasium.utils.env_checker import check_env
 
 import hypember  # noqa: F401  (registers the ids)
 from hypember.envs import BatchView, make_vec
-from hypember.envs.gyre import GyreEnv, GyreVecEnv, velocity, vorticity
+from hypember.envs.gyre import GyreVecEnv, velocity, vorticity
+
+
+def gyre_env(**kwargs):
+    """The single env that gym.make("hypember/DoubleGyre-v0") builds, unwrapped."""
+    return gym.make("hypember/DoubleGyre-v0", **kwargs).unwrapped
+
 
 FIXED = {"mu": (0.19, 0.85), "start": (0.55, 0.51), "target": (1.09, 0.13)}
 
@@ -42,7 +48,7 @@ def test_flow_divergence_free_and_vorticity_analytic(points):
 @pytest.mark.parametrize("omega", [0.5, 0.6283185307179586, 1.3, 2.0943951023931953])
 def test_env_flow_uses_true_time(omega):
     """Zero-action particle = forward Euler of the formula at t = k dt; zeta observed at the true time."""
-    env = GyreEnv()
+    env = gyre_env()
     obs, _ = env.reset(seed=0, options={"mu": (0.3, omega), "start": (0.3, 0.4), "target": (1.9, 0.5)})
     x, y, t = 0.3, 0.4, 0.0
     for k in range(300):
@@ -130,11 +136,11 @@ def test_fixed_case_straight_line_controller():
 ])
 def test_bad_constructor_arguments(kwargs, name):
     with pytest.raises(ValueError, match=name):
-        GyreEnv(**kwargs)
+        gyre_env(**kwargs)
 
 
 def test_bad_options_and_actions():
-    env = GyreEnv()
+    env = gyre_env()
     with pytest.raises(ValueError, match=r"target.*\(0.1, 1.9\) x \(0.1, 0.9\)"):
         env.reset(seed=0, options={"target": (1.0, 1.5)})
     with pytest.raises(ValueError, match="mu"):

@@ -7,7 +7,13 @@ from gymnasium.utils.env_checker import check_env
 
 import hypember  # noqa: F401  (registers the ids)
 from hypember.envs import BatchView, make_vec
-from hypember.envs.ks import KSEnv, KSSolver, KSVecEnv
+from hypember.envs.ks import KSSolver, KSVecEnv
+
+
+def ks_env(**kwargs):
+    """The single env that gym.make("hypember/KS-v0") builds, unwrapped."""
+    return gym.make("hypember/KS-v0", **kwargs).unwrapped
+
 
 L, N = 22.0, 64
 FEEDBACK_GAIN = 1.2  # a_i = -k sensor_i; PROTOCOL: about -25 to -50 per episode at mu = 0
@@ -240,11 +246,11 @@ def test_refined_substeps_are_accurate_and_per_env():
 ])
 def test_bad_constructor_arguments(kwargs, name):
     with pytest.raises(ValueError, match=name):
-        KSEnv(**kwargs)
+        ks_env(**kwargs)
 
 
 def test_bad_options_and_actions():
-    env = KSEnv(burn_in=0.0)
+    env = ks_env(burn_in=0.0)
     with pytest.raises(ValueError, match=r"mu.*\[-0.25, 0.25\]"):
         env.reset(seed=0, options={"mu": 0.3})
     with pytest.raises(ValueError, match="u0"):
@@ -263,7 +269,7 @@ def test_bad_options_and_actions():
 
 
 def test_nonfinite_state_fails_loudly():
-    env = KSEnv(burn_in=0.0)
+    env = ks_env(burn_in=0.0)
     with np.errstate(all="ignore"), pytest.raises(FloatingPointError, match=r"step 1.*mu=0.1.*seed=5"):
         env.reset(seed=5, options={"mu": 0.1, "u0": 1e100 * np.cos(np.arange(N))})
         env.step(np.zeros(8))

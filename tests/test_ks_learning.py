@@ -18,7 +18,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from hypember import agents, config as hc, evaluate, train
+from hypember import agents, evaluate, train
+from hypember import config as hc
 from hypember.envs import make_vec
 
 EVAL_SEED, EVAL_EPISODES = 99, 8

@@ -87,7 +87,7 @@ SEEDS = {"polyl0_td3": (0, 1, 2)}  # the narrowest margin: median over seeds; ot
 
 
 def hparams(name: str, **extra) -> dict:
-    family = agents.AGENTS[name][0]
+    family = agents.AGENTS[name].family
     hp = {"gamma": 0.95, "tau": 0.01, "policy_delay": 2, "obs_squash": None, **BASE[family]}
     if name == "polyl0_td3":
         hp["actor"] = dict(POLY)
@@ -144,7 +144,7 @@ def learned_returns(name: str, **extra) -> list[float]:
         agent = agents.make(name, env.observation_space, env.action_space,
                             **hparams(name, seed=seed, **extra))
         train(agent, env, EPISODES, WARMUP, seed=seed)
-        out.append(evaluate(env, lambda o: agent.act(o, mode="mean")))
+        out.append(evaluate(env, lambda o, agent=agent: agent.act(o, mode="mean")))
     return out
 
 
@@ -161,7 +161,7 @@ def test_agent_beats_random(name):
     # random about -309, zero action about -300, the trained agents -1 to -6
     mid = statistics.median(learned)
     # no time bound: speed is benchmarks/bench_agents.py's, and on a CPU that emulates bf16 this
-    # test takes several times as long (docs/speed.md)
+    # test takes several times as long (docs/performance.md)
     assert mid > 0.05 * rand and mid > 0.05 * zero, (name, learned, rand, zero)
 
 
@@ -185,6 +185,6 @@ if __name__ == "__main__":  # tuning aid: python tests/test_learning.py [names..
         t = time.perf_counter()
         agent = agents.make(name, env.observation_space, env.action_space, **hparams(name, **extra))
         train(agent, env, EPISODES, WARMUP)
-        res = {m: evaluate(env, lambda o: agent.act(o, mode=m, lam=0.25 if m == "ua" else None))
+        res = {m: evaluate(env, lambda o, m=m, agent=agent: agent.act(o, mode=m, lam=0.25 if m == "ua" else None))
                for m in (["mean", "ua"] if agent.ensemble else ["mean"])}
         print(name, res, f"{time.perf_counter() - t:.1f} s", flush=True)

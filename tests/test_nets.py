@@ -7,9 +7,20 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from hypember.nets import (EnsembleMLP, HyperActor, HyperCritic, HyperNet, L0Gate, MLPCritic,
-                           PolyFeatures, PolyL0Actor, check_spec, make_actor, make_critic,
-                           n_features)
+from hypember.nets import (
+    EnsembleMLP,
+    HyperActor,
+    HyperCritic,
+    HyperNet,
+    L0Gate,
+    MLPCritic,
+    PolyFeatures,
+    PolyL0Actor,
+    check_spec,
+    make_actor,
+    make_critic,
+    n_features,
+)
 
 torch.set_default_dtype(torch.float32)
 TOL = dict(atol=1e-5, rtol=1e-5)

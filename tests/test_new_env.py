@@ -3,13 +3,13 @@
 The damped oscillator x'' + c x' + k x = u, whose stiffness k is the parameter mu: the class below
 is the whole environment (its spec: pinned episodes, measurement noise, misspecification of the
 observed k as KS's, a PD controller as its classical reference, the name of its fixed-case figure's
-function, defined beside it), and config.yaml entries name it. Nothing in hypember or the workflow knows it; the pipeline trains, sweeps, merges
+function, defined beside it), and config.yaml entries name it. Nothing in hypember or the workflow knows it; the
+pipeline trains, sweeps, merges
 and draws it. The class is importable by the pipeline's jobs through PYTHONPATH (this folder).
 """
 from __future__ import annotations
 
 import copy
-import os
 
 import gymnasium as gym
 import numpy as np
@@ -17,10 +17,10 @@ import pytest
 import xarray as xr
 import yaml
 
-from hypember.envs import EnvSpec, ObservedMuMisspecification
+from hypember.envs import BatchedEnv, ObservedMuMisspecification
 
 
-class OscillatorVecEnv(ObservedMuMisspecification, EnvSpec):
+class OscillatorVecEnv(ObservedMuMisspecification, BatchedEnv):
     """n damped oscillators; obs [x, v, k] (float32), action u in [-1, 1], reward -(x^2 + 0.1 u^2)."""
 
     name, gym_id, label = "osc", "hypember-test/Oscillator-v0", "damped oscillator"
@@ -127,16 +127,10 @@ def oscillator_config(raw: dict) -> dict:
 
 @pytest.mark.slow
 def test_a_new_environment_runs_through_the_smoke_pipeline(tmp_path):
-    from conftest import ROOT, copy_project, run_snakemake
+    from conftest import ROOT, run_with_config
 
-    project = copy_project(tmp_path / "project")
     config = oscillator_config(yaml.safe_load((ROOT / "config.yaml").read_text()))
-    (project / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    here = os.path.dirname(__file__)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [here, os.environ.get("PYTHONPATH")]))}
-    run_snakemake(project, env=env)
-
-    results = project / "results" / "smoke"
+    results = run_with_config(tmp_path / "project", config)
     robustness = xr.load_dataset(results / "cubes" / "robustness.nc", engine="h5netcdf")
     assert list(robustness["env"].values) == ["osc"]
     assert set(robustness["algo"].values) == {*ALGOS, "zero", "classical"}

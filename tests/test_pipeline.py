@@ -1,10 +1,9 @@
 """The Snakemake pipeline: DAG sizes, the whole smoke pipeline end to end, rerun behaviour.
 
 The smoke run writes results/smoke/ in the project (cases.ipynb's nbval defaults read its models;
-the figure notebooks' read the committed results/quick), so these tests run before the notebooks
+the figure notebooks' read the committed reference/quick), so these tests run before the notebooks
 are validated (pytest's testpaths order: tests, notebooks).
 """
-import base64
 import copy
 import json
 import os
@@ -17,9 +16,10 @@ from pathlib import Path
 import pytest
 import xarray as xr
 import yaml
+from conftest import ROOT, copy_project, copy_with_results, job_counts, run_snakemake
 
-from conftest import ROOT, copy_project, job_counts, run_snakemake
 from hypember import config as hc
+from hypember import evidence
 
 
 def snakemake(*args, check=True):
@@ -39,16 +39,19 @@ def test_quick_scale_dry_run_is_clean():
     assert counts["train"] == 5 * 2 * 3
 
 
-def test_a_fresh_clone_runs_every_job_despite_the_committed_results(tmp_path):
-    """The quick scale's cubes, tables and figures are committed, its per-job files and Snakemake's
-    metadata are not: `snakemake` on a fresh clone must run the whole experiment, not report the
-    committed results up to date (and so ignore an edited config.yaml)."""
+def test_a_fresh_clone_runs_every_job_beside_the_committed_evidence(tmp_path):
+    """The committed quick run is evidence in reference/quick, apart from what a run writes:
+    `snakemake` on a fresh clone runs the whole experiment into results/quick."""
     project = copy_project(tmp_path / "clone")
-    for name in ("cubes", "tables", "figures"):
-        shutil.copytree(ROOT / "results" / "quick" / name, project / "results" / "quick" / name)
+    shutil.copytree(ROOT / "reference" / "quick", project / "reference" / "quick")
     counts = job_counts(run_snakemake(project, "-n").stdout)
     assert counts == job_counts(snakemake("-n", "--forceall"))
     assert counts["train"] == 5 * 2 * 3 and counts["sweep"] == 5 * 2 * 3 * 3
+
+
+def test_the_report_page_is_a_rule_asked_for_by_name_never_by_a_run():
+    assert job_counts(snakemake("-n", "reproduction", "--forcerun", "reproduction")) == {"reproduction": 1}
+    assert "reproduction" not in job_counts(snakemake("-n", "--forceall", "--config", "scale=smoke"))
 
 
 def test_bad_config_fails_before_any_job(tmp_path):
@@ -136,72 +139,72 @@ def git(repo: Path, *args: str) -> str:
     return subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True, text=True).stdout
 
 
-def snakemake_record(path: str) -> str:
-    """The name of Snakemake's metadata record of an output (.snakemake/metadata/<name>)."""
-    return base64.urlsafe_b64encode(path.encode()).decode()
-
-
-def commit_run(source: Path, repo: Path, keep) -> list[str]:
-    """Commit into `repo` the smoke results of `source` for which keep(path) holds, with their
-    Snakemake records, as a sitting that ends commits them: per-job results, not the models."""
-    done = []
-    for file in sorted((source / "results" / "smoke").rglob("*")):
-        path = file.relative_to(source).as_posix()
-        if file.is_file() and file.suffix != ".pt" and "/checkpoints/" not in path and keep(path):
-            for src, dest in ((file, repo / path),
-                              (source / ".snakemake" / "metadata" / snakemake_record(path),
-                               repo / ".snakemake" / "metadata" / snakemake_record(path))):
-                if src.exists() and src != dest:
-                    dest.parent.mkdir(parents=True, exist_ok=True)
-                    shutil.copy2(src, dest)
-            done.append(path)
-    records = [f".snakemake/metadata/{snakemake_record(path)}" for path in done]
-    git(repo, "add", "--force", "--", *done, *[r for r in records if (repo / r).exists()])
-    commit(repo, "a sitting")
-    return done
-
-
 def commit(repo: Path, message: str) -> None:
+    git(repo, "add", "--all")
     git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "--quiet", "-m", message)
 
 
-@pytest.mark.slow
-def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
-    """A sitting finished every per-job result but the gyre's TD3 and committed them with
-    Snakemake's records (not the models). On a fresh clone (every mtime new, in no order; no
-    .snakemake but the committed records) `snakemake` runs the gyre's TD3 jobs and none of the
-    committed ones, and a clone of the finished run has nothing to do; an edited config still
-    reruns only the jobs it touches."""
-    origin = copy_project(tmp_path / "origin")
-    git(origin, "init", "--quiet")
-    git(origin, "add", "--all")
-    commit(origin, "the sources")
-    per_job = ("train", "sweep", "cases", "benchmarks")
-    done = commit_run(smoke.parents[1], origin,
-                      lambda path: path.split("/")[2] in per_job and "/gyre/td3/" not in path)
-    assert any("/train/gyre/hypember/" in path for path in done)
-    assert any("/sweep/ks/td3/" in path for path in done)
+def project_repo(path: Path) -> Path:
+    """A git repository of the pipeline's sources, with the project's .gitignore."""
+    repo = copy_project(path)
+    shutil.copy2(ROOT / ".gitignore", repo / ".gitignore")
+    git(repo, "init", "--quiet")
+    commit(repo, "the sources")
+    return repo
 
-    clone = tmp_path / "clone"
-    git(tmp_path, "clone", "--quiet", str(origin), str(clone))
-    counts = job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout)
+
+def clone(repo: Path, path: Path) -> Path:
+    git(path.parent, "clone", "--quiet", str(repo), str(path))
+    return path
+
+
+@pytest.mark.slow
+def test_a_run_in_parts_resumes_on_a_fresh_clone_from_the_evidence(smoke, tmp_path):
+    """A sitting finished every job but the gyre's TD3 and added them to the evidence
+    (`hypember.evidence add`: per-job results with Snakemake's records, not the models). On a fresh
+    clone (every mtime new, in no order; no .snakemake) `hypember.evidence resume` and `snakemake`
+    run the gyre's TD3 jobs and none of the others, and leave the evidence untouched; a clone of
+    the finished evidence has nothing to do, and an edited config reruns only what it touches."""
+    origin = project_repo(tmp_path / "origin")
+    sitting = copy_with_results(smoke.parents[1], tmp_path / "sitting")
+    for folder in ("cubes", "tables", "figures", "logs/figures"):  # the sitting ended before the merges
+        shutil.rmtree(sitting / "results" / "smoke" / folder)
+    for path in list((sitting / "results" / "smoke").rglob("*")):
+        if "/gyre/td3/" in path.as_posix():
+            path.unlink()
+    counts = evidence.add("smoke", root=sitting, project=origin)
+    assert counts["new"] > 30 and not counts["changed"]
+    kept = evidence.reference_dir("smoke", origin)
+    assert not list(kept.rglob("*.pt")) and not list(kept.rglob("*.ipynb")) and list((kept / "records").iterdir())
+    commit(origin, "a sitting")
+
+    fresh = clone(origin, tmp_path / "clone")
+    note = run_snakemake(fresh, "-n", "--config", "scale=smoke")
+    assert "python -m hypember.evidence resume smoke" in note.stderr  # a clone is told how to go on
+    evidence.resume("smoke", fresh)
+    counts = job_counts(run_snakemake(fresh, "-n", "--config", "scale=smoke").stdout)
     cfg = hc.load(scale="smoke")
     seeds, scenarios = len(cfg["training"]["seeds"]), len(cfg["robustness"]["scenarios"])
     jobs = {rule: counts.get(rule, 0) for rule in ("train", "sweep", "cases", "eval_reference",
                                                    "sweep_reference", "case_reference")}
     assert jobs == {**dict.fromkeys(jobs, 0), "train": seeds, "sweep": seeds * scenarios}  # TD3's alone
 
-    def snapshot():  # each committed result's mtime and bytes: the run must touch neither
-        return {path: ((clone / path).stat().st_mtime_ns, (clone / path).read_bytes()) for path in done}
+    committed = [p for p in (fresh / "reference").rglob("*") if p.is_file()]
+
+    def snapshot():  # every committed file's and every resumed result's mtime and bytes
+        files = committed + [fresh / "results" / "smoke" / p for p in evidence.kept_files(kept)]
+        return {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in files}
 
     before = snapshot()
-    run_snakemake(clone, "--config", "scale=smoke")
+    run_snakemake(fresh, "--config", "scale=smoke")
     assert snapshot() == before
-    assert job_counts(run_snakemake(clone, "-n", "--config", "scale=smoke").stdout) == {}
+    assert job_counts(run_snakemake(fresh, "-n", "--config", "scale=smoke").stdout) == {}
+    assert not git(fresh, "status", "--porcelain"), "a run writes only what git ignores"
 
-    commit_run(clone, clone, lambda path: True)  # the finished run, cubes and figures included
-    finished = tmp_path / "finished"
-    git(tmp_path, "clone", "--quiet", str(clone), str(finished))
+    evidence.add("smoke", project=fresh)  # the finished run, cubes and figures included
+    commit(fresh, "the last sitting")
+    finished = clone(fresh, tmp_path / "finished")
+    evidence.resume("smoke", finished)
     assert job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout) == {}
     config = finished / "config.yaml"
     edited = config.read_text().replace("training_reward_last: 0.1", "training_reward_last: 0.2")
@@ -210,18 +213,31 @@ def test_a_run_in_parts_resumes_on_a_fresh_clone(smoke, tmp_path):
     assert job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout) == {"fig_training": 1, "all": 1}
 
 
-def test_git_keeps_what_a_long_run_in_parts_needs_and_not_its_models():
-    kept = ["results/long/train/gyre/td3/seed0.nc", "results/long/sweep/ks/hypember/seed4_combined.nc",
-            "results/long/cases/gyre/zero.nc", "results/long/train/ks/classical/eval.nc",
-            "results/long/benchmarks/train/ks/td3/seed0.tsv", "results/long/logs/train/ks/td3/seed0.log",
-            ".snakemake/metadata/" + snakemake_record("results/long/train/gyre/td3/seed0.nc")]
-    ignored = ["results/long/train/gyre/td3/seed0.pt", "results/long/checkpoints/gyre/td3/seed0-ab.pt",
-               "results/long/logs/train/ks/td3/seed0.ipynb", "results/quick/train/gyre/td3/seed0.nc",
-               ".snakemake/metadata/" + snakemake_record("results/quick/train/gyre/td3/seed0.nc"),
-               ".snakemake/incomplete/x", ".snakemake/log/run.log"]
+def test_git_keeps_the_evidence_and_ignores_what_a_run_writes():
+    kept = ["reference/long/train/gyre/td3/seed0.nc", "reference/long/sweep/ks/hypember/seed4_combined.nc",
+            "reference/long/cases/gyre/zero.nc", "reference/long/benchmarks/train/ks/td3/seed0.tsv",
+            "reference/long/logs/train/ks/td3/seed0.log", "reference/quick/cubes/training.nc",
+            "reference/long/records/" + str(evidence.record_name("results/long/train/gyre/td3/seed0.nc"))]
+    ignored = ["results/quick/cubes/training.nc", "results/long/train/gyre/td3/seed0.nc",
+               "reference/long/train/gyre/td3/seed0.pt", "reference/long/logs/train/ks/td3/seed0.ipynb",
+               ".snakemake/metadata/x", ".snakemake/log/run.log"]
     check = subprocess.run(["git", "check-ignore", "--no-index", *kept, *ignored], cwd=ROOT,
                            capture_output=True, text=True)
     assert check.stdout.split() == ignored
+
+
+def test_the_smoke_run_writes_only_what_git_ignores_and_the_report_still_checks(smoke):
+    """README's two commands never collide: a run leaves the committed evidence and the document
+    as they were (in CI, a fresh clone: `git status` is empty after the run)."""
+    status = git(ROOT, "status", "--porcelain", "--untracked-files=all")
+    run_paths = [line for line in status.splitlines()
+                 if line[3:].split(" -> ")[-1].startswith(("results/", ".snakemake/"))]
+    assert not run_paths, run_paths
+    if os.environ.get("CI"):
+        assert not status, status
+    done = subprocess.run([sys.executable, "workflow/scripts/reproduction.py", "--check"], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
 
 
 def test_the_report_lists_every_figure_and_table(smoke, tmp_path):
@@ -261,14 +277,14 @@ def test_one_learning_rate_reruns_only_that_algorithm(smoke, tmp_path):
     assert counts.pop("sweep") == 2 * SMOKE_SCENARIOS   # ... x scenarios
     assert "cases" not in counts                                        # td3 has no fixed case
     assert set(counts) <= {"merge_training", "merge_robustness", "fig_training", "fig_robustness",
-                           "hyperparameters", "all"}
+                           "hyperparameters", "fig_claims", "all"}  # the claims figure reads every cube
 
 
 def test_a_noise_level_reruns_only_sweeps_and_their_figures(smoke, tmp_path):
     counts = rerun_counts(tmp_path, lambda c: c["scales"]["smoke"]["robustness"].update(levels=[0.0, 0.3]))
     assert counts.pop("sweep") == 5 * 2 * SMOKE_SCENARIOS
     assert counts.pop("sweep_reference") == 2 * 2 * SMOKE_SCENARIOS  # zero, classical x envs
-    assert set(counts) <= {"merge_robustness", "fig_robustness", "all"}
+    assert set(counts) <= {"merge_robustness", "fig_robustness", "fig_claims", "all"}
 
 
 def test_the_training_reward_window_reruns_only_the_training_figure(smoke, tmp_path):

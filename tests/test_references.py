@@ -1,12 +1,12 @@
 """Reference controllers, paired noise across selections, and evaluation during training."""
 import numpy as np
 import pytest
+from test_train import RUN, assert_same, build, params, same_log
 
 from hypember import controllers, train
 from hypember.envs import make_vec
 from hypember.envs.perturb import perturb
 from hypember.evaluate import Evaluator, episode_options
-from test_train import RUN, assert_same, build, params, same_log
 
 
 def space(env):

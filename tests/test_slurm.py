@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from conftest import ROOT, TIMINGS, copy_project, cube_schema, run_snakemake, steps_done
 
 pytestmark = pytest.mark.slow

@@ -11,7 +11,8 @@ ValueError naming it.
 
 An agent has act(obs, mode="explore"|"mean"|"ua", lam=None) -> float32 actions in the action Box
 (lam, a number >= 0, is required by "ua" and ignored by the other modes),
-update(batch) -> dict of detached 0-dim tensors (fetched by the caller once per episode), q_values(obs, actions) -> (members, batch),
+update(batch) -> dict of detached 0-dim tensors (fetched by the caller once per episode),
+q_values(obs, actions) -> (members, batch),
 state_dict() / load_state_dict(sd); `save(agent, path)` and `load(path, spaces, **runtime)` write
 and rebuild one.
 """
@@ -21,7 +22,9 @@ from pathlib import Path
 
 import torch
 
-from .common import AGENTS, NAMES, AgentBase, atomic_save, validate_hparams
+from .. import registry
+from ..registry import AGENTS, AgentSpec, register
+from .common import NAMES, AgentBase, atomic_save, validate_hparams
 from .sunrise import SunriseAgent
 from .td3 import TD3Agent
 
@@ -29,10 +32,8 @@ FAMILIES = {"td3": TD3Agent, "sunrise": SunriseAgent}  # family -> the class tha
 
 
 def agent_class(name: str) -> type[AgentBase]:
-    """The class of agent `name` (one of NAMES)."""
-    if not isinstance(name, str) or name not in AGENTS:
-        raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
-    return FAMILIES[AGENTS[name][0]]
+    """The class of agent `name` (a registered one: hypember.agents.registry)."""
+    return FAMILIES[registry.spec(name).family]
 
 
 def is_ensemble(name: str) -> bool:
@@ -45,7 +46,7 @@ LEGACY_HPARAMS = {"obs_squash": None}
 
 
 def make(name: str, observation_space, action_space, **hparams) -> AgentBase:
-    """Build agent `name` (one of NAMES) for the given gymnasium Box spaces."""
+    """Build agent `name` (a registered one) for the given gymnasium Box spaces."""
     return agent_class(name)(name, observation_space, action_space, hparams)
 
 
@@ -70,5 +71,5 @@ def load(path, observation_space, action_space, **runtime) -> AgentBase:
     return agent
 
 
-__all__ = ["AGENTS", "FAMILIES", "NAMES", "AgentBase", "SunriseAgent", "TD3Agent", "agent_class",
-           "is_ensemble", "load", "make", "save", "validate_hparams"]
+__all__ = ["AGENTS", "FAMILIES", "NAMES", "AgentBase", "AgentSpec", "SunriseAgent", "TD3Agent", "agent_class",
+           "is_ensemble", "load", "make", "register", "save", "validate_hparams"]

@@ -9,24 +9,14 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import os
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from .. import runtime, schema
+from .. import atomic, registry, runtime, schema
 
-# The paper's five agents: name -> (family, actor network type, critic network type). A family
-# is one class (hypember.agents.FAMILIES); the name fixes which networks it trains.
-AGENTS = {
-    "td3": ("td3", "mlp", "mlp"),
-    "hyperl": ("td3", "hyper", "hyper"),
-    "polyl0_td3": ("td3", "poly", "mlp"),
-    "sunrise": ("sunrise", "mlp", "mlp"),
-    "hypember": ("sunrise", "hyper", "hyper"),
-}
-NAMES = tuple(AGENTS)
+NAMES = registry.PAPER  # the paper's five agents (hypember.agents.registry: every agent's spec)
 
 
 def _is_int(v) -> bool:
@@ -56,13 +46,12 @@ def _runtime_errors(hp: dict) -> list[str]:
 def validate_hparams(name: str, hparams: dict) -> dict:
     """The complete, checked hyperparameters of agent `name` (runtime defaults filled in): the
     schema's `agent` definition (hypember/config.schema.yaml) gives every limit."""
-    if name not in AGENTS:
-        raise ValueError(f"unknown agent name {name!r}; choose one of {list(NAMES)}")
-    family, actor_type, critic_type = AGENTS[name]
+    agent = registry.spec(name)
+    family, actor_type, critic_type = agent.family, agent.actor, agent.critic
     if "family" in hparams and hparams["family"] != family:  # first: every other key follows it
         raise ValueError(f"agent {name!r}: hyperparameter 'family' must be {family!r}, "
                          f"got {hparams['family']!r}")
-    out = copy.deepcopy({**RUNTIME, **hparams})
+    out = copy.deepcopy({**RUNTIME, "family": family, **hparams})  # the family is the registry's
     problems = schema.errors({k: v for k, v in out.items() if k not in RUNTIME}, "agent")
     problems += _runtime_errors(out)
     for role, kind in (("actor", actor_type), ("critic", critic_type)):
@@ -78,15 +67,9 @@ def validate_hparams(name: str, hparams: dict) -> dict:
 
 def atomic_save(path, state) -> Path:
     """torch.save to a temporary file beside `path`, then rename: a kill never leaves half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with atomic.write(path) as tmp:
         torch.save(state, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return Path(path)
 
 
 def _box(space, what: str):

@@ -21,7 +21,7 @@ One update, on a batch (s, a, r, s', terminated), actions in the tanh range:
   member trains on every transition of the batch.
   `update` returns detached 0-dim tensors on the agent's device (no host synchronisation). It
   draws the SAC noise and hands it to its two pieces, `critic_objective` and `actor_objective`
-  (so that benchmarks/compile_update.py can compile each as one graph).
+  (so that torch.compile can compile each as one graph).
 Acting: explore = per observation, among the N actors' samples the one maximising
 Q_mean + ucb_eta Q_std over the N critics (UCB); mean = average of the actors' tanh-means;
 ua = among the actors' tanh-means the one maximising Q_mean - lam Q_std.

@@ -1,8 +1,8 @@
-"""Environments: the spec of a parametrised system (``EnvSpec``), its registry, and the two of the
+"""Environments: the batched class of a parametrised system (``BatchedEnv``), its registry, and the two of the
 paper, forced Kuramoto-Sivashinsky (``ks``) and double-gyre navigation (``gyre``).
 
 An environment is one batched class (n episodes in lockstep, arrays in and out) that subclasses
-``EnvSpec`` and declares, in its own module, everything the pipeline needs: its name, gymnasium
+``BatchedEnv`` and declares, in its own module, everything the pipeline needs: its name, gymnasium
 id and label, its pinned episodes, its measurement and misspecification hooks, the state it
 records, its success metric, its classical controller, and its fixed case's figures by name (the
 drawing is plotting code's, ``hypember.case_plots``: this package imports none) and Q-map points.
@@ -54,7 +54,7 @@ def check_kinds(init, args: dict) -> None:
                   and all(_real(x) for x in value), name, value, f"a sequence of {len(default)} numbers")
 
 
-class EnvSpec(gym.vector.VectorEnv):
+class BatchedEnv(gym.vector.VectorEnv):
     """What the pipeline needs of a parametrised system, declared by its batched class.
 
     A subclass sets the class attributes and implements ``reset_from(rng, seed, options)``,
@@ -121,7 +121,7 @@ class EnvSpec(gym.vector.VectorEnv):
         return []
 
     @staticmethod
-    def case_map(job: dict) -> "CaseMap | None":
+    def case_map(job: dict) -> CaseMap | None:
         """The observations over which the cases job maps an ensemble's Q on the fixed case (the
         case job's slice `job`), or None (default: no map)."""
         return None
@@ -141,7 +141,7 @@ class CaseMap(NamedTuple):
 class ObservedMuMisspecification:
     """Misspecification of the observed parameter, the observation's last entry: drawn once per
     episode at reset, mu_observed = mu + N(0, (p |mu|)^2), the physics keeping the true mu (KS's,
-    as the authors' code). Mix in before EnvSpec."""
+    as the authors' code). Mix in before BatchedEnv."""
 
     def misspecified_mu(self, level, normal):
         return self.mu + normal(self.mu.shape) * level * np.abs(self.mu)
@@ -159,8 +159,8 @@ def _load(path: str):
     module, _, attr = path.partition(":")
     check(bool(module and attr), "class", path, "'package.module:ClassName'")
     cls = getattr(importlib.import_module(module), attr, None)
-    check(isinstance(cls, type) and issubclass(cls, EnvSpec), "class", path,
-          "an EnvSpec subclass (hypember.envs.EnvSpec)")
+    check(isinstance(cls, type) and issubclass(cls, BatchedEnv), "class", path,
+          "a BatchedEnv subclass (hypember.envs.BatchedEnv)")
     return cls
 
 

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, CaseMap, EnvSpec, check, check_kinds
+from hypember.envs import BatchedEnv, CaseMap, check, check_kinds
 
 OBS_SCALE_XY = (2.0, 1.0)  # domain extent in x and y: the scale of the [dx, dy] measurement noise
 BETA_SCALE = 0.45  # scale of the beta misspecification noise (the code's beta span)
@@ -51,7 +51,7 @@ def observation(pos, target, t, flow_mu, seen_mu, A=0.1) -> np.ndarray:
     return np.column_stack([target - pos, zeta, seen_mu]).astype(np.float32)
 
 
-class GyreVecEnv(EnvSpec):
+class GyreVecEnv(BatchedEnv):
     """n navigation episodes in lockstep (no autoreset).
 
     Observation [x_ref - x, y_ref - y, zeta(x, y, t), beta, omega] (float32); action a in [-1, 1]^2
@@ -66,6 +66,10 @@ class GyreVecEnv(EnvSpec):
     every step; misspecification of the *true* flow every step, beta += N(0, (0.45 p)^2) and
     omega += N(0, (2 pi / 3 p)^2), clamped >= 1e-3, the agent observing the nominal mu. Success:
     reaching the target (termination). Classical control: full speed towards the observed target.
+
+    Its single env, ``gym.make("hypember/DoubleGyre-v0", **kwargs)``, is the n = 1 view
+    (``BatchView``): reset options {"mu": (beta, omega), "start": (x0, y0), "target": (x_ref, y_ref)};
+    ``state`` is (x, y, t), info has "mu" (beta, omega) and "distance" (after the step).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.DISABLED}
@@ -231,12 +235,3 @@ def observations_over(xs, ys, env_kwargs, *, mu, target, t, measurement, noise_s
     return obs.astype(np.float32).reshape(*X.shape, -1)
 
 
-class GyreEnv(BatchView):
-    """Single double-gyre env (gymnasium id ``hypember/DoubleGyre-v0``): an n = 1 view of ``GyreVecEnv``.
-
-    reset options: {"mu": (beta, omega), "start": (x0, y0), "target": (x_ref, y_ref)};
-    ``state`` is (x, y, t), info has "mu" (beta, omega) and "distance" (after the step).
-    """
-
-    def __init__(self, **kwargs):
-        super().__init__(GyreVecEnv(1, **kwargs))

@@ -23,8 +23,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector.vector_env import AutoresetMode
 
-from hypember.envs import BatchView, EnvSpec, ObservedMuMisspecification, check, check_kinds
-
+from hypember.envs import BatchedEnv, ObservedMuMisspecification, check, check_kinds
 
 MAX_REFINEMENT = 64  # beyond this the state is lost anyway and _check_finite reports it
 
@@ -107,7 +106,7 @@ class KSSolver:
         return out
 
 
-class KSVecEnv(ObservedMuMisspecification, EnvSpec):
+class KSVecEnv(ObservedMuMisspecification, BatchedEnv):
     """n KS stabilisation episodes stepped in lockstep (no autoreset).
 
     Observation [8 sensors, mu] (float32), action 8 actuator amplitudes in [-1, 1] (finite actions
@@ -119,6 +118,9 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
     on every sensor, every step; misspecification of the *observed* mu, once per episode at reset,
     N(0, (p |mu|)^2), the physics keeping the true mu (the authors' code). Classical control:
     proportional feedback a = -gain * sensors (sensor i sits at actuator i).
+
+    Its single env, ``gym.make("hypember/KS-v0", **kwargs)``, is the n = 1 view (``BatchView``):
+    reset options {"mu": float, "u0": array (N,)}; ``state`` is the (N,) field, info["mu"] a float.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.DISABLED}
@@ -259,16 +261,6 @@ class KSVecEnv(ObservedMuMisspecification, EnvSpec):
     @staticmethod
     def case_figures(algos):
         return [f"ks_case_{algo}" for algo in algos]
-
-
-class KSEnv(BatchView):
-    """Single KS environment (gymnasium id ``hypember/KS-v0``): an n = 1 view of ``KSVecEnv``.
-
-    reset options: {"mu": float, "u0": array (N,)}; ``state`` is the (N,) field, info["mu"] a float.
-    """
-
-    def __init__(self, **kwargs):
-        super().__init__(KSVecEnv(1, **kwargs))
 
 
 def _validate(a: dict) -> None:

@@ -1,6 +1,6 @@
 """Robustness scenarios of the evaluation (PROTOCOL section 4), for single and batched envs.
 
-At level p (a fraction, 0..1; the sweeps use 0..0.4) an environment's own hooks (``EnvSpec``:
+At level p (a fraction, 0..1; the sweeps use 0..0.4) an environment's own hooks (``BatchedEnv``:
 ``measure``, ``misspecified_mu``, ``misspecify_step``, ``show_mu``) say what measurement noise and
 misspecification are for it; the KS and gyre docstrings give theirs (PROTOCOL section 4).
 
@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hypember.envs import EnvSpec
+from hypember import registry
+from hypember.envs import BatchedEnv
 
-SCENARIOS = ("measurement", "misspecification", "combined")
+SCENARIOS = registry.SCENARIOS
 
 
 def scenario_levels(scenario: str, p: float) -> tuple[float, float]:
@@ -36,7 +37,7 @@ def _check_level(name: str, p: float) -> None:
 
 
 def perturb(env, measurement: float = 0.0, misspecification: float = 0.0, seed=None,
-            repeat: int = 1) -> "Perturbed":
+            repeat: int = 1) -> Perturbed:
     """Wrap a hypember env (single gymnasium env or batched) with the two effects at these levels;
     a batch of `repeat` blocks of the same episodes gets the same noise in every block."""
     return Perturbed(env, measurement, misspecification, seed, repeat)
@@ -57,8 +58,8 @@ class Perturbed:
         self.single = not hasattr(self.core, "num_envs")
         if self.single:
             self.core = self.core.vec
-        if not isinstance(self.core, EnvSpec):
-            raise ValueError(f"env={env!r} is invalid: must be a hypember env (an EnvSpec)")
+        if not isinstance(self.core, BatchedEnv):
+            raise ValueError(f"env={env!r} is invalid: must be a hypember env (a BatchedEnv)")
         if not (isinstance(repeat, int) and repeat >= 1 and self.core.num_envs % repeat == 0):
             raise ValueError(f"repeat={repeat!r} is invalid: must be an integer >= 1 dividing the "
                              f"batch of {self.core.num_envs} episodes")

@@ -14,7 +14,6 @@ from __future__ import annotations
 import torch
 
 from .. import schema
-
 from .hyper import HyperActor, HyperCritic, HyperNet
 from .mlp import EnsembleLinear, EnsembleMLP, MLPActor, MLPCritic
 from .poly import L0Gate, PolyFeatures, PolyL0Actor, n_features

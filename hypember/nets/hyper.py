@@ -119,8 +119,6 @@ class HyperNet(nn.Module):
 class HyperActor(nn.Module):
     """obs (B, obs_dim) -> raw outputs (N, B, out_dim); hypernetwork input and generated input: z."""
 
-    kind = "hyper"
-
     def __init__(self, n: int, obs_dim: int, out_dim: int, spec: dict, *, generator=None):
         super().__init__()
         self.n = n
@@ -139,8 +137,6 @@ class HyperCritic(nn.Module):
     `act` (N or 1, K, B, act_dim) -> (N, K, B). The weights are generated once per member and
     observation, so evaluating K candidate actions costs only K passes of the small generated net.
     """
-
-    kind = "hyper"
 
     def __init__(self, n: int, obs_dim: int, act_dim: int, spec: dict, *, generator=None):
         super().__init__()

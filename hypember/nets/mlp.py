@@ -82,8 +82,6 @@ class EnsembleMLP(nn.Module):
 class MLPActor(nn.Module):
     """Ensemble actor: obs (B, obs_dim) -> raw outputs (N, B, out_dim)."""
 
-    kind = "mlp"
-
     def __init__(self, n: int, obs_dim: int, out_dim: int, spec: dict, *,
                  generator: torch.Generator | None = None):
         super().__init__()
@@ -100,8 +98,6 @@ class MLPCritic(nn.Module):
     `obs` (B, obs_dim) shared by the members; `act` (N or 1, K, B, act_dim): K candidate actions
     per observation, one set per member (or one set broadcast to all members). Returns (N, K, B).
     """
-
-    kind = "mlp"
 
     def __init__(self, n: int, obs_dim: int, act_dim: int, spec: dict, *,
                  generator: torch.Generator | None = None):

@@ -99,8 +99,6 @@ class PolyL0Actor(nn.Module):
     (training).
     """
 
-    kind = "poly"
-
     def __init__(self, n: int, obs_dim: int, out_dim: int, spec: dict, *, generator=None):
         super().__init__()
         if n != 1:

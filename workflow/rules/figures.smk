@@ -117,8 +117,43 @@ rule hyperparameters:
         text=figure_log("hyperparameters", "text"),
     params:
         papermill=parameters(scale=CFG["scale"], tables=TAB,
-                             config={k: CFG[k] for k in ("training", "agent_defaults", "algorithms")}),
+                             config={**{k: CFG[k] for k in ("training", "agent_defaults", "algorithms")},
+                                     **hc.plugins(CFG)}),
         code=code_hash("notebooks/hyperparameters.ipynb"),
     threads: 1
     shell:
         PAPERMILL
+
+
+# the paper's claims compare its five agents on its two systems: a run of fewer tests none
+CLAIMS_RUN = set(hc.registry.PAPER) <= set(ALGOS) and {"ks", "gyre"} <= set(ENVS)
+
+
+rule fig_claims:
+    # every paired comparison the report's verdicts rest on, from the merged cubes (hypember.claims)
+    input:
+        CUBES.values(),
+    output:
+        report(f"{FIG}/claims.png", caption=CAPTION.format("claims"), category="0. The paper's claims",
+               subcategory=BOTH),
+    params:
+        scale=CFG["scale"],
+    threads: 1
+    run:
+        from hypember.claims import figure
+
+        figure.save_run(Path(CUBES["training"]).parent, params.scale, output[0])
+
+
+rule reproduction:
+    # REPRODUCTION.md and README's headline, rewritten from the committed evidence's cubes (asked for
+    # by name, never by `rule all`: `snakemake --cores 1 reproduction`); the marker under results/
+    # is the rule's output, so that a failed run never deletes the tracked page
+    input:
+        sorted(Path(workflow.basedir).glob("reference/*/cubes/*.nc")),
+        "hypember/claims/paper.yaml",
+    output:
+        touch("results/reproduction.written"),
+    threads: 1
+    shell:
+        "python workflow/scripts/reproduction.py --write"

@@ -1,6 +1,9 @@
 """Per-rule wall time of a scale's run, from the rules' `benchmark:` files.
 
-    python workflow/scripts/wall_times.py [--scale quick] [--clock wall|cpu]
+    python workflow/scripts/wall_times.py [--scale quick] [--run DIR] [--clock wall|cpu]
+
+Reads results/<scale> (your run), or where that has no timings the committed reference/<scale>;
+--run names the run folder.
 
 Prints a markdown table: jobs, total, mean and longest job per rule (seconds of each job's own
 wall clock; with --cores 2 two jobs run at once, so the run's wall time is about half the sum).
@@ -22,12 +25,16 @@ from hypember import config as hc
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", default="quick")
+    parser.add_argument("--run", type=Path, help="the run folder (default results/<scale>, else reference/<scale>)")
     parser.add_argument("--clock", choices=["wall", "cpu"], default="wall")
     args = parser.parse_args()
     scale = args.scale
     column, unit = {"wall": ("s", "s"), "cpu": ("cpu_time", "CPU s")}[args.clock]
     os.chdir(hc.project_root())
-    root = Path("results") / scale / "benchmarks"
+    run = args.run or next((Path(top) / scale for top in ("results", "reference")
+                            if (Path(top) / scale / "benchmarks").is_dir()), Path("results") / scale)
+    root = run / "benchmarks"
+    print(f"{run}:\n")
     seconds: dict[str, list[float]] = defaultdict(list)
     for tsv in sorted(root.rglob("*.tsv")):
         rel = tsv.relative_to(root)
@@ -43,7 +50,7 @@ def main() -> None:
         total += sum(s)
         print(f"| {rule} | {len(s)} | {sum(s):.0f} | {sum(s) / len(s):.0f} | {max(s):.0f} |")
     print(f"| all | {sum(map(len, seconds.values()))} | {total:.0f} | | |")
-    cube = Path("results") / scale / "cubes" / "training.nc"
+    cube = run / "cubes" / "training.nc"
     if cube.exists() and args.clock == "wall":  # the evaluation during training (wall seconds)
         import xarray as xr
 

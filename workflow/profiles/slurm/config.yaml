@@ -35,7 +35,7 @@ set-resources:
     # each (an estimate, not yet measured on a GPU). A CPU-only cluster drops the GPU request,
     #   --set-resources train:gpu=0 train:runtime=4320
     # but on one core a paper-scale HypEMBER seed needs about 75 h (KS) and 375 h (gyre) of
-    # updates (docs/speed.md). A job stopped at its time limit resumes from its checkpoint when
+    # updates (docs/performance.md). A job stopped at its time limit resumes from its checkpoint when
     # submitted again, so chain 72 h allocations with more retries: --retries 6.
     runtime: 1440              # 24 h
     mem_mb: 12000              # replay buffer (1e6 transitions, float32) + networks + optimiser
