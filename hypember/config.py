@@ -155,9 +155,8 @@ def other_scale_problems(raw: dict, scale: str) -> list[str]:
 
 def apply_scale(raw: dict, scale: str, _seen: tuple = ()) -> dict:
     """The base config with scale `scale`'s overlay deep-merged in; a scale with `base: <other>`
-    is merged onto that scale instead (e.g. `long` is `quick` with more episodes)."""
-    if not _seen:
-        raw = with_families(raw)
+    is merged onto that scale instead (e.g. `long` is `quick` with more episodes). `raw` has its
+    families already (`resolve`)."""
     if scale not in raw["scales"]:
         raise ConfigError(f"config key 'scales.{_seen[-1]}.base': unknown scale '{scale}'" if _seen
                           else f"config key 'scale': unknown scale '{scale}'")
