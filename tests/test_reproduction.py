@@ -166,6 +166,24 @@ def test_the_width_rules_guard_is_long_less_one_sd_over_seeds(reproduction):
     assert rule["gap"]["long"].word == "against" and round(rule["gap"]["long"].mean) == -247
 
 
+def test_the_width_step_s_claims_pair_wide_s_agents_with_long_s_episodes():
+    """The step's words come from long's KS run with wide's three agents in its place: theirs where
+    wide has them, long's elsewhere, and a claim turns where only the swapped agents changed."""
+    long = synthetic_cubes(ret=gain("hypember", -5, noisy))       # HypEMBER loses to SUNRISE under noise
+    wide_all = synthetic_cubes(ret=gain("hypember", 5, noisy))    # the wider HypEMBER wins
+    wide = Run.from_cubes("wide", wide_all.rob.sel(env=["ks"], algo=["hypember", "sunrise", "hyperl", "zero"]),
+                          wide_all.train.sel(env=["ks"], algo=["hypember", "sunrise", "hyperl", "zero"]),
+                          config=CONFIG, goal=GOAL)
+    step = long.with_agents_of(wide, ("hypember", "sunrise", "hyperl"), "ks", "wide, KS")
+    assert step.envs == ("ks",) and list(step.rob["algo"].values) == ALGOS
+    xr.testing.assert_equal(step.rob["return"].sel(algo="hypember"), wide.rob["return"].sel(algo="hypember"))
+    xr.testing.assert_equal(step.rob["return"].sel(algo="td3"), long.rob["return"].sel(env=["ks"], algo="td3"))
+    assert CLAIMS["hypember_sunrise"](long.only("ks")).word == "against"
+    assert CLAIMS["hypember_sunrise"](step).word == "holds"
+    with pytest.raises(ValueError, match="no polyl0_td3"):
+        long.with_agents_of(wide, ("polyl0_td3",), "ks", "wide, KS")
+
+
 # ------------------------------------------------------------------ each claim, on synthetic cubes of known answer
 SWEEP_LEVELS = [0.0, 0.05, 0.1, 0.2, 0.3, 0.4]
 ALGOS = [*PAPER_AGENTS, "classical", "zero"]

@@ -53,7 +53,7 @@ class Versus:
 
     def comparisons(self, r: Run) -> dict:
         parts = {}
-        for env in self.envs:
+        for env in (e for e in self.envs if e in r.envs):  # a run of one environment: its own
             pairs = self.pairs(env) if callable(self.pairs) else self.pairs
             parts[env] = []
             for sc in self.scenarios:
@@ -83,7 +83,7 @@ def training(r: Run) -> Result:
     """The paper's training order, gap by gap, and which agent trained best."""
     result = Versus(lambda env: list(zip(training_order(env), training_order(env)[1:])), metric="training")(r)
     firsts = []
-    for env in ENVS:
+    for env in r.envs:
         means = {a: np.nanmean(r.training_returns(env, a)) for a in AGENTS}
         firsts.append(f"{ENV_NAME[env]} {label(max(means, key=means.get))}")
     result.cell = f"first: {', '.join(firsts)}. Paper's order, gap by gap: " + result.cell
@@ -117,7 +117,7 @@ def hypember_sunrise(r: Run) -> Result:
     """HypEMBER minus SUNRISE at 5-40 %, every scenario; the same gap at 0 % as description."""
     result = Versus([("hypember", "sunrise")], levels="noisy", scenarios=SCENARIOS, what="{sc}")(r)
     at0 = [f"{ENV_NAME[env]} " + Comparison.of("", r.ret(env, "hypember", r.zero), r.ret(env, "sunrise", r.zero)).text()
-           for env in ENVS]
+           for env in r.envs]
     result.cell += f". The same gap at 0 %: {'; '.join(at0)}"
     return result
 
@@ -192,7 +192,7 @@ def classical(r: Run) -> Result:
     success where the environment has a target."""
     parts, comparisons, words = [], [], []
     within = r.goal["within_classical"]
-    for env in ENVS:
+    for env in r.envs:
         at0 = {a: r.ret(env, a, r.zero) for a in AGENTS}
         best = max(at0, key=lambda a: np.nanmean(at0[a]))
         reference = r.ret(env, "classical", r.zero)

@@ -57,6 +57,28 @@ class Run:
         self.low = [float(v) for v in levels if v <= 0.1 + 1e-9]
         self.high = [float(v) for v in levels if v >= 0.3 - 1e-9]
         self.seeds = int(rob.sizes["seed"])
+        self.envs = tuple(e for e in ENVS if e in rob["env"].values)
+
+    def only(self, env: str) -> Run:
+        """This run on `env` alone."""
+        return self.with_agents_of(self, (), env, f"{self.scale}, {env}")
+
+    def with_agents_of(self, other: Run, algos, env: str, scale: str) -> Run:
+        """This run on `env` alone, with `other`'s `algos` in place of its own: a step that retrains
+        some agents on this run's evaluation episodes, so that every comparison stays paired. A
+        value `other` lacks is missing, never this run's."""
+        def swap(mine, theirs):  # a cube of one environment (a case cube has no env dim)
+            if "env" in mine.dims:
+                mine, theirs = mine.sel(env=[env]), theirs.sel(env=[env])
+            both = xr.concat([mine.drop_sel(algo=list(algos)), theirs.sel(algo=list(algos))], dim="algo",
+                             join="outer", data_vars="all", coords="minimal", compat="override")
+            return both.sel(algo=list(mine["algo"].values))
+        missing = [a for a in algos if a not in other.rob["algo"].values]
+        if missing:
+            raise ValueError(f"{other.scale} has no {', '.join(missing)} on {env}")
+        cases = {env: swap(self.cases[env], other.cases[env])} if env in self.cases and env in other.cases else {}
+        return Run.from_cubes(scale, swap(self.rob, other.rob), swap(self.train, other.train), cases,
+                              config=self.config, goal=self.goal)
 
     # data
     def selection(self, algo):
