@@ -10,6 +10,8 @@ change to any number, 12 % off an ensemble update); the library never does so un
 from __future__ import annotations
 
 import itertools
+import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -19,6 +21,44 @@ import xarray as xr
 from hypember import agents, controllers, cube, envs, evaluate, registry, runtime, selections, train
 from hypember import config as hc
 from hypember.envs import constructor_args, make_vec, vec_class
+
+# What a job notebook runs when opened without Snakemake's parameters (JupyterLab, nbval): a smoke
+# job, reading the smoke run's model where it needs one
+SMOKE_JOBS = {
+    "train": lambda config: hc.train_job(config, "gyre", "td3", 0),
+    "sweep": lambda config: hc.sweep_job(config, "gyre", "td3", 0, "measurement"),
+    "cases": lambda config: hc.case_job(config, "gyre", "hypember"),
+}
+
+
+def notebook_job(kind: str, job: dict | None, **paths) -> tuple[dict, dict]:
+    """The job notebooks' shared first step: run from the project root, to which every path is
+    relative; without Snakemake's parameters, the smoke job of `kind`; an output path left None
+    goes to a temporary folder. Prints what the job is; returns the job and its paths."""
+    os.chdir(hc.project_root())
+    if job is None:
+        job = SMOKE_JOBS[kind](hc.load(scale="smoke"))
+        if kind != "train":
+            paths["model"] = f"results/smoke/train/{job['env']}/{job['algo']}/seed{job['seed']}.pt"
+    scratch = None
+    for name, path in paths.items():
+        if path is None:
+            scratch = scratch or Path(tempfile.mkdtemp(prefix=f"hypember-{kind}-"))
+            paths[name] = scratch / (name + (".pt" if name in ("model", "checkpoint") else ".nc"))
+    print(describe(kind, job))
+    return job, paths
+
+
+def describe(kind: str, job: dict) -> str:
+    """One line saying what a job does."""
+    if kind == "train":
+        return (f"{job['algo']} on {job['env']}, seed {job['seed']}, scale '{job['scale']}': "
+                f"{job['episodes']} episodes ({job['warmup_episodes']} warm-up), "
+                f"evaluated every {job['eval_every']}")
+    if kind == "sweep":
+        return (f"{job['algo']} on {job['env']}, seed {job['seed']}: {job['scenario']} at levels "
+                f"{job['levels']}, selections {job['selections']}, {job['episodes']} episodes each")
+    return f"{job['algo']} ({job['selection']}) on the {job['env']} case {job['reset']}"
 
 
 def policy(job: dict, model=None):

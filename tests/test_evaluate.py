@@ -158,3 +158,18 @@ def test_q_map(gyre_agent):
     assert not np.allclose(noisy, clean)
     xr.testing.assert_identical(ds, jobs.q_map(gyre_agent, GyreVecEnv.case_map(job)))
     assert GyreVecEnv.case_map({k: v for k, v in job.items() if k != "q_grid"}) is None
+
+
+def test_a_job_notebook_opened_by_hand_runs_the_smoke_job(monkeypatch, capsys):
+    """Without Snakemake's parameters a sweep notebook reads the smoke run's model and writes to a
+    temporary folder; with them, it keeps the paths it was given."""
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root / "notebooks")  # as JupyterLab does: not the project root
+    job, paths = jobs.notebook_job("sweep", None, model=None, output=None)
+    assert Path.cwd() == root
+    assert (job["scale"], job["algo"], job["scenario"]) == ("smoke", "td3", "measurement")
+    assert paths["model"] == "results/smoke/train/gyre/td3/seed0.pt"
+    assert paths["output"].suffix == ".nc" and not paths["output"].exists()
+    assert "measurement at levels" in capsys.readouterr().out
+    given = {"model": "m.pt", "output": "o.nc"}
+    assert jobs.notebook_job("sweep", job, **given)[1] == given
