@@ -213,6 +213,25 @@ def test_a_run_in_parts_resumes_on_a_fresh_clone_from_the_evidence(smoke, tmp_pa
     assert job_counts(run_snakemake(finished, "-n", "--config", "scale=smoke").stdout) == {"fig_training": 1, "all": 1}
 
 
+@pytest.mark.parametrize("scale, finished", [("long", True), ("explore", True), ("wide", False)])
+def test_a_committed_run_resumed_on_a_fresh_clone_reruns_none_of_its_jobs(scale, finished, tmp_path):
+    """The evidence of a run made in parts holds each finished job's result and Snakemake's record
+    of it (its params and code): resumed on a clone, the run plans only the jobs the evidence
+    lacks, and a finished run nothing at all. A job's code changed without its records carried
+    over (docs/pipeline.md#a-run-in-parts) would rerun here."""
+    project = copy_project(tmp_path / "clone")
+    shutil.copytree(ROOT / "reference" / scale, project / "reference" / scale)
+    evidence.resume(scale, project)
+    planned = job_counts(run_snakemake(project, "-n", "--config", f"scale={scale}").stdout)
+    every = job_counts(run_snakemake(project, "-n", "--forceall", "--config", f"scale={scale}").stdout)
+    for folder, rules in {"train": ("train", "eval_reference"), "sweep": ("sweep", "sweep_reference"),
+                          "cases": ("cases", "case_reference")}.items():
+        done = len(list((project / "reference" / scale / folder).rglob("*.nc")))
+        assert sum(planned.get(r, 0) for r in rules) == sum(every.get(r, 0) for r in rules) - done, folder
+    if finished:
+        assert planned == {}
+
+
 def test_git_keeps_the_evidence_and_ignores_what_a_run_writes():
     kept = ["reference/long/train/gyre/td3/seed0.nc", "reference/long/sweep/ks/hypember/seed4_combined.nc",
             "reference/long/cases/gyre/zero.nc", "reference/long/benchmarks/train/ks/td3/seed0.tsv",
