@@ -39,12 +39,12 @@ claims:  # in the verdict table's order; key, the full statement, the short titl
   - key: cases
     claim: "Fixed cases: HypEMBER best under uncertainty (Tables 2, 4)"
     title: Fixed cases
-    says: HypEMBER is best under uncertainty in the fixed cases (Tables 2, 4)
+    says: HypEMBER is best in the uncertain fixed cases (Tables 2, 4)
     paper: "{cases_best}"
   - key: ensembles
     claim: The ensembles degrade least (measurement, 0 to 30-40 %)
     title: Ensembles degrade least
-    says: the ensembles lose least from 0 to 30-40 % measurement noise (Figs. 3, 10)
+    says: the ensembles lose least to 30-40 % measurement noise (Figs. 3, 10)
     paper: Figs. 3, 10 (curves, no numbers)
   - key: ua
     claim: UA with lambda 0.25 helps at high noise (measurement, 30-40 %)
@@ -54,18 +54,18 @@ claims:  # in the verdict table's order; key, the full statement, the short titl
   - key: hypember_sunrise
     claim: HypEMBER beats SUNRISE under uncertainty (5-40 %)
     title: HypEMBER beats SUNRISE
-    says: HypEMBER beats SUNRISE under 5-40 % uncertainty (Figs. 3-5, 10-12)
+    says: HypEMBER beats SUNRISE at 5-40 % uncertainty (Figs. 3-5, 10-12)
     paper: "Figs. 3-5, 10-12; Table 2 at mu 0.175: {case[ks][hypember][measurement]:g} against
       {case[ks][sunrise][measurement]:g} (measurement)"
   - key: hyperl_low
     claim: HypeRL best at low noise (measurement, 0-10 %)
     title: HypeRL best at low noise
-    says: HypeRL is best at 0-10 % measurement noise (Figs. 3, 10)
+    says: HypeRL is best at 0-10 % noise (Figs. 3, 10)
     paper: Figs. 3, 10 (curves, no numbers)
   - key: polyl0
     claim: PolyL0-TD3 least affected by misspecification (KS, 0 to 30-40 %)
     title: PolyL0-TD3 least affected
-    says: PolyL0-TD3 loses least to KS misspecification (Fig. 4)
+    says: PolyL0-TD3 loses least to misspecified KS (Fig. 4)
     paper: Fig. 4 (curves, no numbers)
   - key: q_std
     claim: Ensemble Q std grows with noise (Figs. 9, 14)
@@ -80,17 +80,17 @@ claims:  # in the verdict table's order; key, the full statement, the short titl
   - key: robust
     claim: "Abstract: HypEMBER most robust (30-40 %, every scenario, against each agent)"
     title: HypEMBER most robust
-    says: HypEMBER is the most robust at 30-40 %, every scenario (abstract)
+    says: HypEMBER is most robust at 30-40 %, all scenarios (abstract)
     paper: Figs. 3-5, 10-12 (curves, no numbers)
   - key: classical
     claim: "Competence: the best agent within 2x classical control's cost (0 %)"
     title: Within 2x classical
-    says: the best agent costs at most 2x classical control at 0 %
+    says: the best agent costs at most 2x classical control without noise
     paper: none (the paper shows no reference controller)
     project: true  # the project's own check, not the paper's claim
   - key: zero
     claim: "Competence: every agent beats zero action (0 %)"
     title: Beats zero action
-    says: every agent beats zero action at 0 %
+    says: every agent beats zero action without noise
     paper: none (the paper shows no reference controller)
     project: true

@@ -79,16 +79,21 @@ def headline(scale: str = "long") -> str:
 
 def verdicts() -> str:
     """The verdict tables, the paper's claims and then the project's checks: one short row per
-    claim, one word per cell, each claim linked to its section."""
+    claim, one word per cell, each claim linked to its section; the width step's word on KS beside
+    them once its cubes are committed."""
     res = {s: results(s) for s in SCALES}
+    step = width_results()
     columns = [f"{s} ({run(s).seeds} seeds)" if run(s).present else s for s in SCALES] + ["verdict"]
+    columns += ["wide, KS"] if step else []
 
     def rows(keys):
         out = []
         for key in keys:
             title, says = CLAIMS[key].title, CLAIMS[key].says
             cells = [WORD[res[s][key].word] if res[s] else "no cubes" for s in SCALES]
-            out.append([f"[{title}](#{anchor(title)})", says, *cells, verdict(*(res[s].get(key) for s in SCALES))])
+            extra = [WORD[step["wide"][key].word]] if step else []
+            out.append([f"[{title}](#{anchor(title)})", says, *cells, verdict(*(res[s].get(key) for s in SCALES)),
+                        *extra])
         return out
 
     paper = [k for k in CLAIMS if k not in PROJECT_CLAIMS]
@@ -107,8 +112,9 @@ def findings() -> str:
 
     def counted(key):  # a claim with its comparisons' tally
         words = [c.word for c in res[key].comparisons]
-        return (f"{CLAIMS[key].title} ({words.count('holds')} of {len(words)} comparisons for it, "
-                f"{words.count('against')} against)")
+        tally = f"{words.count('holds')} of {len(words)} comparisons for it, {words.count('against')} against"
+        rest = len(words) - words.count("holds") - words.count("against")
+        return f"{CLAIMS[key].title} ({tally}" + (f", {rest} unresolved)" if rest else ")")
 
     held, partly = named(("holds",)), named(("partly",))
     mixed = [counted(k) for k in CLAIMS if k not in PROJECT_CLAIMS and res[k].word in ("mixed", "against")]
@@ -124,6 +130,7 @@ def findings() -> str:
            + (f" ({', '.join(held)})" if held else "")
            + (f"; {len(partly)} hold in part, some comparisons for them and none against ({', '.join(partly)})"
               if partly else "")
+           + (f"; seen in one seed's model, without an interval: {', '.join(seen)}" if seen else "")
            + f". The agents do control both systems ({checks}).\n"]
     parts = []
     if mixed:
@@ -132,8 +139,6 @@ def findings() -> str:
         parts.append(f"no interval excludes zero: {', '.join(unresolved)}")
     if untestable:
         parts.append(f"nothing to compare: {', '.join(untestable)}")
-    if seen:
-        parts.append(f"seen in one seed's model only, without an interval: {', '.join(seen)}")
     out.append("**What does not.** " + ". ".join(p[0].upper() + p[1:] for p in parts) + ".\n")
     out.append("**Why.** Under KS measurement noise the two hypernetwork agents break down where SUNRISE does "
                "not, and long's hypernetworks are far smaller than the paper's: [the width step](#the-width-step-"
@@ -467,6 +472,26 @@ def width_rule(long: Run, wide: Run) -> dict:
     return {"guard": guard, "gap": gap, "degradation": deg, "outcome": outcome}
 
 
+@functools.cache
+def width_results() -> dict | None:
+    """Every claim's Result on KS at long and at the width step: long's run with wide's agents in
+    place of its own (the same evaluation episodes: each comparison stays paired episode by
+    episode); None until wide's cubes are committed."""
+    long, wide = run("long"), run("wide")
+    if not (long.present and wide.present):
+        return None
+    step = long.with_agents_of(wide, WIDE_AGENTS, "ks", "wide, KS")
+    return {"long": claim_results(long.only("ks")), "wide": claim_results(step)}
+
+
+def width_words() -> str:
+    """Each claim's word on KS, long's beside the width step's."""
+    step = width_results()
+    rows = [[f"[{c.title}](#{anchor(c.title)})", WORD[step["long"][k].word], WORD[step["wide"][k].word]]
+            for k, c in CLAIMS.items()]
+    return table(["claim, on KS", "long", "wide"], rows)
+
+
 def width_step() -> str:
     """REPRODUCTION.md's width-step section: the rule's outcome in one sentence, and its numbers."""
     long, wide = run("long"), run("wide")
@@ -486,8 +511,10 @@ def width_step() -> str:
     rows = [[label(a), num(rule["guard"][a][0]), num(rule["guard"][a][1]),
              "yes" if rule["guard"][a][0] >= rule["guard"][a][1] else "no",
              f"{100 * d[a][0]:+.0f} %", f"{100 * d[a][1]:+.0f} %"] for a in WIDE_AGENTS]
-    return sentence + "\n" + table(["agent", "wide, 0 %", "long's mean - 1 sd", "trained", "degradation long",
-                                     "degradation wide"], rows)
+    return (sentence + "\n" + table(["agent", "wide, 0 %", "long's mean - 1 sd", "trained", "degradation long",
+                                      "degradation wide"], rows)
+            + "\nEach claim on KS, long's agents against the width step's (the same episodes and noise draws):\n\n"
+            + width_words())
 
 
 # ----------------------------------------------------------------------------- a user's run
