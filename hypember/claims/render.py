@@ -131,10 +131,10 @@ def findings() -> str:
            + (f"; {len(partly)} hold in part, some comparisons for them and none against ({', '.join(partly)})"
               if partly else "")
            + (f"; seen in one seed's model, without an interval: {', '.join(seen)}" if seen else "")
-           + f". The agents do control both systems ({checks}).\n"]
+           + f". The agents do control both systems (the project's checks, not the paper's claims: {checks}).\n"]
     parts = []
     if mixed:
-        parts.append(f"resolved against in some comparisons, so not reproduced: {'; '.join(mixed)}")
+        parts.append(f"resolved both ways (mixed) or against, so not reproduced: {'; '.join(mixed)}")
     if unresolved:
         parts.append(f"no interval excludes zero: {', '.join(unresolved)}")
     if untestable:
