@@ -79,7 +79,7 @@ def draw(results: dict, title: str):
     for col in range(len(envs)):
         axes[-1, col].set_xlabel("paired difference, the claim's way above zero", fontsize=6.5)
     fig.suptitle(title, fontsize=9, x=0.01, ha="left")
-    fig.tight_layout(rect=(0, 0, 1, 0.985))
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.4 / fig.get_figheight()))  # room for the title's two lines
     return fig
 
 
@@ -100,7 +100,8 @@ def save_run(cubes, scale: str, path) -> None:
         except (KeyError, IndexError, ValueError):
             continue
     fig = draw(results, f"{scale} ({run.seeds} seeds): every comparison behind the verdicts: mean [95 % "
-                        "interval], P(>): probability of improvement over seeds")
+                        "interval], P(>): probability of improvement over seeds\ngreen: resolved the claim's "
+                        "way, magenta: against it, grey: unresolved")
     with atomic.write(path) as tmp:
         fig.savefig(tmp, dpi=100, format="png")
     plt.close(fig)
