@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from hypember import config as hc
+from hypember import layout
 
 configfile: "config.yaml"
 report: "workflow/report/workflow.rst"  # snakemake --report report.html
@@ -25,7 +26,7 @@ if not checked:
 
     jobs.preflight(CFG)  # builds every env, agent and reference controller once
     os.environ[CHECKED] = DIGEST
-R = f"results/{CFG['scale']}"
+R = layout.run_dir(CFG["scale"])
 if not checked and not Path(R).exists() and (Path("reference") / CFG["scale"] / "train").is_dir():
     print(f"NOTE: reference/{CFG['scale']} holds the committed {CFG['scale']} run's jobs; to go on from "
           f"them rather than rerun them: python -m hypember.evidence resume {CFG['scale']}", file=sys.stderr)

@@ -19,14 +19,15 @@ import sys
 import time
 from pathlib import Path
 
-from hypember import atomic
+from hypember import atomic, layout
 from hypember import config as hc
 
-RESULTS, REFERENCE, RECORDS = "results", "reference", "records"
+REFERENCE, RECORDS = "reference", "records"
 # What the evidence keeps of a run, per folder: not the models, checkpoints or executed notebooks
 # (large, and not needed once a run's sweeps and cases exist).
 KEPT = {"train": "*.nc", "sweep": "*.nc", "cases": "*.nc", "benchmarks": "*.tsv", "logs": "*.log",
         "cubes": "*.nc", "tables": "*", "figures": "*"}
+METADATA = Path(".snakemake") / "metadata"  # Snakemake's records, one per output file
 PER_JOB = ("train", "sweep", "cases", "benchmarks", "logs")  # older than the merges made from them
 
 
@@ -56,9 +57,10 @@ def unfinished_log(run: Path, rel: Path) -> bool:
     return not (run / Path(*rel.parts[1:]).with_suffix(".nc")).exists()
 
 
-def record_name(path: str) -> Path:
-    """Snakemake's metadata record of an output `path` (relative to the project): its base64 name,
-    split into folders marked "@" where it is longer than a file name may be."""
+def record_name(scale: str, rel: Path) -> Path:
+    """Snakemake's metadata record of the file `rel` of a run of `scale`: the base64 name of its
+    path, split into folders marked "@" where it is longer than a file name may be."""
+    path = f"{layout.run_dir(scale)}/{rel.as_posix()}"
     b64 = base64.urlsafe_b64encode(path.encode()).decode()
     parts = [b64[i:i + 254] for i in range(0, len(b64), 254)]
     return Path(*["@" + p for p in parts[:-1]], parts[-1])
@@ -80,25 +82,25 @@ def add(scale: str, root: str | Path | None = None, project: str | Path | None =
     (a run in parts adds a sitting at a time). Returns the counts of new, changed and same files."""
     project = Path(project or hc.project_root())
     root = Path(root or project)
-    run, dest = root / RESULTS / scale, reference_dir(scale, project)
+    run, dest = root / layout.run_dir(scale), reference_dir(scale, project)
     if not run.is_dir():
         raise FileNotFoundError(f"no run to add: {run} does not exist")
     counts = {"new": 0, "changed": 0, "same": 0}
     for rel in kept_files(run):
         counts[copy_missing_or_changed(run / rel, dest / rel, overwrite=True)] += 1
-        record = record_name(f"{RESULTS}/{scale}/{rel.as_posix()}")
-        if (root / ".snakemake" / "metadata" / record).is_file():
-            copy_missing_or_changed(root / ".snakemake" / "metadata" / record, dest / RECORDS / record, True)
+        record = record_name(scale, rel)
+        if (root / METADATA / record).is_file():
+            copy_missing_or_changed(root / METADATA / record, dest / RECORDS / record, overwrite=True)
     return counts
 
 
 def resume(scale: str, project: str | Path | None = None) -> dict:
-    """Copy the evidence of `scale` into results/<scale>, and its records into .snakemake/, where
-    the run lacks them (a file the run has stays). The copies' times follow the DAG (per-job results,
+    """Copy the evidence of `scale` into results/<scale>, and the records of its files into
+    .snakemake/, where the run lacks them (a file the run has stays). The copies' times follow the DAG (per-job results,
     then cubes, then tables and figures), so Snakemake sees them up to date and runs only what the
     evidence lacks. Returns the counts of files copied and already there."""
     project = Path(project or hc.project_root())
-    source, run = reference_dir(scale, project), project / RESULTS / scale
+    source, run = reference_dir(scale, project), project / layout.run_dir(scale)
     if not source.is_dir():
         raise FileNotFoundError(f"no evidence of scale '{scale}': {source} does not exist")
     counts = {"copied": 0, "there": 0}
@@ -109,11 +111,9 @@ def resume(scale: str, project: str | Path | None = None) -> dict:
         if state == "new":
             stamp = now - 2 if rel.parts[0] in PER_JOB else now - 1 if rel.parts[0] == "cubes" else now
             os.utime(run / rel, (stamp, stamp))
-    records = source / RECORDS
-    for record in sorted(records.rglob("*")) if records.is_dir() else []:
-        if record.is_file():
-            copy_missing_or_changed(record, project / ".snakemake" / "metadata" / record.relative_to(records),
-                                    overwrite=False)
+        record = record_name(scale, rel)
+        if (source / RECORDS / record).is_file():
+            copy_missing_or_changed(source / RECORDS / record, project / METADATA / record, overwrite=False)
     return counts
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import gymnasium as gym
 import xarray as xr
 
-from hypember import agents, controllers, cube, envs, evaluate, registry, runtime, selections, train
+from hypember import agents, controllers, cube, envs, evaluate, layout, registry, runtime, selections, train
 from hypember import config as hc
 from hypember.envs import constructor_args, make_vec, vec_class
 
@@ -39,7 +39,8 @@ def notebook_job(kind: str, job: dict | None, **paths) -> tuple[dict, dict]:
     if job is None:
         job = SMOKE_JOBS[kind](hc.load(scale="smoke"))
         if kind != "train":
-            paths["model"] = f"results/smoke/train/{job['env']}/{job['algo']}/seed{job['seed']}.pt"
+            paths["model"] = layout.result("smoke", "train", "pt", env=job["env"], algo=job["algo"],
+                                           seed=job["seed"])
     scratch = None
     for name, path in paths.items():
         if path is None:

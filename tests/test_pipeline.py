@@ -236,7 +236,7 @@ def test_git_keeps_the_evidence_and_ignores_what_a_run_writes():
     kept = ["reference/long/train/gyre/td3/seed0.nc", "reference/long/sweep/ks/hypember/seed4_combined.nc",
             "reference/long/cases/gyre/zero.nc", "reference/long/benchmarks/train/ks/td3/seed0.tsv",
             "reference/long/logs/train/ks/td3/seed0.log", "reference/quick/cubes/training.nc",
-            "reference/long/records/" + str(evidence.record_name("results/long/train/gyre/td3/seed0.nc"))]
+            "reference/long/records/" + str(evidence.record_name("long", Path("train/gyre/td3/seed0.nc")))]
     ignored = ["results/quick/cubes/training.nc", "results/long/train/gyre/td3/seed0.nc",
                "reference/long/train/gyre/td3/seed0.pt", "reference/long/logs/train/ks/td3/seed0.ipynb",
                ".snakemake/metadata/x", ".snakemake/log/run.log"]

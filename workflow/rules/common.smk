@@ -2,6 +2,7 @@
 import yaml
 
 from hypember import envs as hypember_envs
+from hypember import layout
 from hypember.envs import vec_class
 
 ENVS = list(CFG["envs"])
@@ -23,16 +24,7 @@ onstart:
             rule.restart_times = max(1, workflow.execution_settings.retries)
 
 
-# Every path of a run, once. A job's stem gives its result (.nc; a trained model .pt beside it),
-# its executed notebook and text log under logs/ and its benchmark under benchmarks/.
-STEMS = {
-    "train": "train/{env}/{algo}/seed{seed}",
-    "eval_reference": "train/{env}/{ref}/eval",
-    "sweep": "sweep/{env}/{algo}/seed{seed}_{scenario}",
-    "sweep_reference": "sweep/{env}/{ref}/{scenario}",
-    "cases": "cases/{env}/{algo}",
-    "case_reference": "cases/{env}/{ref}",
-}
+STEMS = layout.STEMS  # every path of a run, once (hypember/layout.py)
 # A training job's checkpoint lives outside its declared outputs (Snakemake deletes those on a
 # failure) and is named by the job's config hash, so a changed config never resumes a stale run.
 CHECKPOINT = R + "/checkpoints/{env}/{algo}/seed{seed}-{digest}.pt"
@@ -42,8 +34,7 @@ FIG, TAB = f"{R}/figures", f"{R}/tables"
 
 def result(kind, ext="nc", **wildcards):
     """The result of a job of `kind` (a pattern, or with `wildcards` given, one file)."""
-    path = f"{R}/{STEMS[kind]}.{ext}"
-    return path.format(**wildcards) if wildcards else path
+    return layout.result(CFG["scale"], kind, ext, **wildcards)
 
 
 def job_log(kind, what):
