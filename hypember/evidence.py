@@ -96,9 +96,9 @@ def add(scale: str, root: str | Path | None = None, project: str | Path | None =
 
 def resume(scale: str, project: str | Path | None = None) -> dict:
     """Copy the evidence of `scale` into results/<scale>, and the records of its files into
-    .snakemake/, where the run lacks them (a file the run has stays). The copies' times follow the DAG (per-job results,
-    then cubes, then tables and figures), so Snakemake sees them up to date and runs only what the
-    evidence lacks. Returns the counts of files copied and already there."""
+    .snakemake/, where the run lacks them (a file the run has stays). The copies' times follow the
+    DAG (per-job results, then cubes, then tables and figures), so Snakemake sees them up to date and
+    runs only what the evidence lacks. Returns the counts of files copied and already there."""
     project = Path(project or hc.project_root())
     source, run = reference_dir(scale, project), project / layout.run_dir(scale)
     if not source.is_dir():
