@@ -54,6 +54,11 @@ def slurm_args(cluster, tmp_path: Path) -> list[str]:
     return ["--profile", str(smoke_profile(cluster, tmp_path / "slurm-profile"))]
 
 
+def failures(log: str) -> list[str]:
+    """The lines snakemake prints about each failed job: its rule, message and Slurm log."""
+    return re.findall(r"(?m)^(?:Error in rule .*|\s+(?:message|log|external_jobid|jobid): .*)$", log)
+
+
 def test_profile_asks_for_paper_scale_resources_and_a_gpu_for_training():
     profile = yaml.safe_load(PROFILE.read_text())
     assert profile["executor"] == "slurm"
@@ -97,7 +102,9 @@ def test_smoke_pipeline_through_slurm_matches_a_local_run(slurm, request, tmp_pa
     # every job went through sbatch, and Slurm saw all of them finish
     run_id = re.search(r"SLURM run ID: (\S+)", out)[1]
     submitted = re.findall(r"has been submitted with SLURM jobid (\d+)", out)
-    assert len(submitted) == jobs == len(targets) + 1, f"{len(submitted)} sbatch submissions for {jobs} jobs"
+    assert len(submitted) == jobs == len(targets) + 1, (
+        f"{len(submitted)} sbatch submissions for {jobs} jobs; a resubmission follows a failure:\n"
+        + "\n".join(failures(out)))
     states = slurm.run(["squeue", "-h", "--states=all", "--name", run_id, "-o", "%i|%T"]).stdout.split()
     assert sorted(states) == sorted(f"{j}|COMPLETED" for j in submitted), states
 
