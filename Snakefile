@@ -26,9 +26,9 @@ if not checked:
 
     jobs.preflight(CFG)  # builds every env, agent and reference controller once
     os.environ[CHECKED] = DIGEST
-R = layout.run_dir(CFG["scale"])
-if not checked and not Path(R).exists() and (Path("reference") / CFG["scale"] / "train").is_dir():
-    print(f"NOTE: reference/{CFG['scale']} holds the committed {CFG['scale']} run's jobs; to go on from "
+R, EVIDENCE = layout.run_dir(CFG["scale"]), layout.evidence_dir(CFG["scale"])
+if not checked and not Path(R).exists() and (Path(EVIDENCE) / "train").is_dir():
+    print(f"NOTE: {EVIDENCE} holds the committed {CFG['scale']} run's jobs; to go on from "
           f"them rather than rerun them: python -m hypember.evidence resume {CFG['scale']}", file=sys.stderr)
 
 include: "workflow/rules/common.smk"

@@ -22,7 +22,7 @@ from pathlib import Path
 from hypember import atomic, layout
 from hypember import config as hc
 
-REFERENCE, RECORDS = "reference", "records"
+RECORDS = "records"
 # What the evidence keeps of a run, per folder: not the models, checkpoints or executed notebooks
 # (large, and not needed once a run's sweeps and cases exist).
 KEPT = {"train": "*.nc", "sweep": "*.nc", "cases": "*.nc", "benchmarks": "*.tsv", "logs": "*.log",
@@ -33,7 +33,7 @@ PER_JOB = ("train", "sweep", "cases", "benchmarks", "logs")  # older than the me
 
 def reference_dir(scale: str, root: str | Path | None = None) -> Path:
     """The committed evidence of `scale` (it may not exist)."""
-    return Path(root or hc.project_root()) / REFERENCE / scale
+    return Path(root or hc.project_root()) / layout.evidence_dir(scale)
 
 
 def cubes(scale: str, root: str | Path | None = None) -> Path:
@@ -125,14 +125,15 @@ def main(argv=None) -> int:
     ap.add_argument("--root", type=Path, help="add: the project whose results/<scale> to add "
                     "(default this one; e.g. a worktree pinned at the run's commit)")
     args = ap.parse_args(argv)
+    run, evidence = layout.run_dir(args.scale), layout.evidence_dir(args.scale)
     try:
         if args.command == "add":
             counts = add(args.scale, args.root)
-            print(f"reference/{args.scale}: {counts['new']} new, {counts['changed']} changed, "
-                  f"{counts['same']} unchanged files; commit them with `git add reference/{args.scale}`")
+            print(f"{evidence}: {counts['new']} new, {counts['changed']} changed, "
+                  f"{counts['same']} unchanged files; commit them with `git add {evidence}`")
         else:
             counts = resume(args.scale)
-            print(f"results/{args.scale}: {counts['copied']} files copied from reference/{args.scale}, "
+            print(f"{run}: {counts['copied']} files copied from {evidence}, "
                   f"{counts['there']} already there; go on with "
                   f"`snakemake --cores 2 --config scale={args.scale}`")
     except FileNotFoundError as err:

@@ -3,7 +3,7 @@ committed evidence in reference/S/ has the same layout. A job's stem gives its r
 trained model .pt beside it), its executed notebook and text log under logs/ and its benchmark
 under benchmarks/. The workflow's rules, the job notebooks and the evidence all read it here.
 """
-RESULTS = "results"
+RESULTS, EVIDENCE = "results", "reference"  # what a run writes; what is committed of it
 STEMS = {
     "train": "train/{env}/{algo}/seed{seed}",
     "eval_reference": "train/{env}/{ref}/eval",
@@ -17,6 +17,11 @@ STEMS = {
 def run_dir(scale: str) -> str:
     """The folder a run of `scale` writes, relative to the project."""
     return f"{RESULTS}/{scale}"
+
+
+def evidence_dir(scale: str) -> str:
+    """The folder of `scale`'s committed evidence, relative to the project."""
+    return f"{EVIDENCE}/{scale}"
 
 
 def result(scale: str, kind: str, ext: str = "nc", **wildcards) -> str:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from hypember import config as hc
-from hypember import evidence
+from hypember import evidence, layout
 from hypember.figures import is_reference, label
 from hypember.stats import CONFIDENCE, RESAMPLES, iqm, sign_test
 
@@ -547,9 +547,10 @@ def compare(folder: Path, against: str | None = None) -> str:
     scale = against or theirs.config["scale"]
     ours = run(scale)
     if not ours.present:
-        raise SystemExit(f"no committed run of scale '{scale}' (reference/{scale}); choose one with --against")
+        raise SystemExit(f"no committed run of scale '{scale}' ({layout.evidence_dir(scale)}); "
+                         "choose one with --against")
     out = [f"Yours: {folder} ({theirs.describe().split(': ', 1)[1]})",
-           f"Committed: reference/{scale} ({ours.describe().split(': ', 1)[1]})\n"]
+           f"Committed: {layout.evidence_dir(scale)} ({ours.describe().split(': ', 1)[1]})\n"]
     words = claim_words(ours), claim_words(theirs)
     rows = [[c.claim, words[0][key], words[1][key],
              "" if "n/a" in (words[0][key], words[1][key]) else "same" if words[0][key] == words[1][key] else "differs"]

@@ -20,6 +20,7 @@ from pathlib import Path
 import pandas as pd
 
 from hypember import config as hc
+from hypember import layout
 
 
 def main() -> None:
@@ -31,8 +32,8 @@ def main() -> None:
     scale = args.scale
     column, unit = {"wall": ("s", "s"), "cpu": ("cpu_time", "CPU s")}[args.clock]
     os.chdir(hc.project_root())
-    run = args.run or next((Path(top) / scale for top in ("results", "reference")
-                            if (Path(top) / scale / "benchmarks").is_dir()), Path("results") / scale)
+    run = args.run or next((Path(d) for d in (layout.run_dir(scale), layout.evidence_dir(scale))
+                            if (Path(d) / "benchmarks").is_dir()), Path(layout.run_dir(scale)))
     root = run / "benchmarks"
     print(f"{run}:\n")
     seconds: dict[str, list[float]] = defaultdict(list)
