@@ -158,6 +158,17 @@ def test_the_width_rule_gives_the_answer_a_synthetic_cube_was_built_to_give(repr
     assert reproduction.width_rule(long, synthetic_run(reproduction, wide, seed=1))["outcome"] == outcome
 
 
+def test_the_width_sentence_leads_with_the_outcome_and_names_a_failed_guard(reproduction):
+    long = synthetic_run(reproduction, long_like)
+    undertrained = synthetic_run(reproduction, lambda a, p: long_like(a, p) * (1.5 if a == "sunrise" else 1.0), 1)
+    sentence = reproduction.width_sentence(reproduction.width_rule(long, undertrained))
+    assert sentence.startswith("**Inconclusive**, because the guard fails (SUNRISE returns -21")
+    assert "HypEMBER" not in sentence.split(": it may be undertrained")[0]  # only the failing agent is named
+    same = reproduction.width_sentence(reproduction.width_rule(long, synthetic_run(reproduction, long_like, 1)))
+    assert same.startswith("**Not size**. ") and "still resolved against HypEMBER" in same
+    assert "2x or more" in same and "HypeRL's moves with" in same
+
+
 def test_the_width_rules_guard_is_long_less_one_sd_over_seeds(reproduction):
     long = reproduction.run("long")
     rule = reproduction.width_rule(long, long)

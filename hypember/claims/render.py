@@ -79,21 +79,17 @@ def headline(scale: str = "long") -> str:
 
 def verdicts() -> str:
     """The verdict tables, the paper's claims and then the project's checks: one short row per
-    claim, one word per cell, each claim linked to its section; the width step's word on KS beside
-    them once its cubes are committed."""
+    claim, one word per cell, each claim linked to its section. The width step's words are in its
+    own section, beside long's on KS alone: beside these both-environment verdicts they would not pair."""
     res = {s: results(s) for s in SCALES}
-    step = width_results()
     columns = [f"{s} ({run(s).seeds} seeds)" if run(s).present else s for s in SCALES] + ["verdict"]
-    columns += ["wide, KS"] if step else []
 
     def rows(keys):
         out = []
         for key in keys:
             title, says = CLAIMS[key].title, CLAIMS[key].says
             cells = [WORD[res[s][key].word] if res[s] else "no cubes" for s in SCALES]
-            extra = [WORD[step["wide"][key].word]] if step else []
-            out.append([f"[{title}](#{anchor(title)})", says, *cells, verdict(*(res[s].get(key) for s in SCALES)),
-                        *extra])
+            out.append([f"[{title}](#{anchor(title)})", says, *cells, verdict(*(res[s].get(key) for s in SCALES))])
         return out
 
     paper = [k for k in CLAIMS if k not in PROJECT_CLAIMS]
@@ -122,9 +118,9 @@ def findings() -> str:
     seen = named(("seen, one seed", "not seen, one seed"))
     checks = "; ".join(f"{CLAIMS[k].title.lower()}: {WORD[res[k].word]}" for k in PROJECT_CLAIMS)
     total = sum(k not in PROJECT_CLAIMS for k in CLAIMS)
-    wide = run("wide")
-    step = ("its verdict is below" if wide.present else "it is under way, run in parts; its verdict will be "
-            "written below")
+    long, wide = run("long"), run("wide")
+    step = (f"its outcome, {width_rule(long, wide)['outcome']}, and why are below" if wide.present else
+            "it is under way, run in parts; its verdict will be written below")
     out = [f"**What reproduces.** At `long`, the reproduction ({run('long').seeds} seeds), "
            f"{len(held) or 'none'} of the paper's {total} claims holds in full"
            + (f" ({', '.join(held)})" if held else "")
@@ -492,6 +488,49 @@ def width_words() -> str:
     return table(["claim, on KS", "long", "wide"], rows)
 
 
+def width_sentence(rule: dict) -> str:
+    """The rule's outcome in one sentence: why, and what each of its tests found."""
+    g, d = rule["gap"], rule["degradation"]
+    fails = [a for a, (mean, floor) in rule["guard"].items() if mean < floor]
+    guard = "; ".join(f"{label(a)} returns {num(rule['guard'][a][0])} at 0 %, below long's mean less one sd, "
+                      f"{num(rule['guard'][a][1])}" for a in fails)
+    if g["wide"].word != "against":
+        gap = "no longer resolved against HypEMBER (a sign of size)"
+    elif g["wide"].mean <= 0.5 * g["long"].mean:
+        gap = "still resolved against HypEMBER at half its long size or more (as not size requires)"
+    else:
+        gap = "resolved against HypEMBER, at less than half its long size (neither test's)"
+    ratio = d["hypember"][1] / d["sunrise"][1]
+    deg = ("within 1.5x (a sign of size)" if ratio <= 1.5 else
+           "2x or more (as not size requires)" if ratio >= 2 else "between 1.5x and 2x (neither test's)")
+    (hl, hw), (yl, yw) = d["hypember"], d["hyperl"]
+    same = np.sign(yw - yl) == np.sign(hw - hl)
+    head = {"size matters": "**Size matters**", "not size": "**Not size**",
+            "inconclusive": "**Inconclusive**"}[rule["outcome"]]
+    why = (f", because the guard fails ({guard}: it may be undertrained), so the size tests do not decide"
+           if fails else "")
+    return (f"{head}{why}. HypEMBER minus SUNRISE at 30-40 % measurement is {g['wide'].text()} wide against "
+            f"{g['long'].text()} long: {gap}. HypEMBER's degradation at {pct([WIDE_NOISE])} is "
+            f"{100 * hw:+.0f} %, {ratio:.1f}x SUNRISE's {100 * d['sunrise'][1]:+.0f} % (long {100 * hl:+.0f} % "
+            f"and {100 * d['sunrise'][0]:+.0f} %): {deg}. HypeRL's moves {'with' if same else 'against'} "
+            f"HypEMBER's ({100 * yl:+.0f} % to {100 * yw:+.0f} %).\n")
+
+
+def width_shift(long: Run, wide: Run) -> str:
+    """Each agent wide minus long, on the same episodes and noise draws: what the width bought."""
+    rows = [[label(a)] + [Comparison.of("", wide.ret("ks", a, lv), long.ret("ks", a, lv)).text()
+                          for lv in (wide.zero, [WIDE_NOISE], wide.high)] for a in WIDE_AGENTS]
+    return table(["wide minus long, KS measurement", pct(wide.zero), pct([WIDE_NOISE]), pct(wide.high)], rows)
+
+
+def width_answer() -> str:
+    """The width step's outcome and what the width changed, agent by agent (docs/studies.md's answer)."""
+    long, wide = run("long"), run("wide")
+    if not (long.present and wide.present):
+        return "Pending: the `wide` run is going on in parts; reference/wide holds its finished jobs.\n"
+    return width_sentence(width_rule(long, wide)) + "\n" + width_shift(long, wide)
+
+
 def width_step() -> str:
     """REPRODUCTION.md's width-step section: the rule's outcome in one sentence, and its numbers."""
     long, wide = run("long"), run("wide")
@@ -499,20 +538,14 @@ def width_step() -> str:
         return ("`wide`: no cubes committed yet (the run is going on in parts; reference/wide holds its "
                 "finished jobs).\n")
     rule = width_rule(long, wide)
-    g, d = rule["gap"], rule["degradation"]
-    fails = [label(a) for a, (mean, floor) in rule["guard"].items() if mean < floor]
-    sentence = {"size matters": "**Size matters**", "not size": "**Not size**",
-                "inconclusive": "**Inconclusive**"}[rule["outcome"]]
-    sentence += (f": HypEMBER minus SUNRISE at 30-40 % measurement is {g['wide'].text()} wide against "
-                 f"{g['long'].text()} long; HypEMBER's degradation at {pct([WIDE_NOISE])} is "
-                 f"{100 * d['hypember'][1]:+.0f} % against SUNRISE's {100 * d['sunrise'][1]:+.0f} % "
-                 f"(long {100 * d['hypember'][0]:+.0f} % and {100 * d['sunrise'][0]:+.0f} %)")
-    sentence += f"; undertrained at 0 %: {', '.join(fails)}.\n" if fails else ".\n"
+    d = rule["degradation"]
     rows = [[label(a), num(rule["guard"][a][0]), num(rule["guard"][a][1]),
              "yes" if rule["guard"][a][0] >= rule["guard"][a][1] else "no",
              f"{100 * d[a][0]:+.0f} %", f"{100 * d[a][1]:+.0f} %"] for a in WIDE_AGENTS]
-    return (sentence + "\n" + table(["agent", "wide, 0 %", "long's mean - 1 sd", "trained", "degradation long",
-                                      "degradation wide"], rows)
+    return (width_sentence(rule) + "\n" + table(["agent", "wide, 0 %", "long's mean - 1 sd", "trained",
+                                                 "degradation long", "degradation wide"], rows)
+            + "\nEach agent wide minus long (return; above zero: the wider agent does better):\n\n"
+            + width_shift(long, wide)
             + "\nEach claim on KS, long's agents against the width step's (the same episodes and noise draws):\n\n"
             + width_words())
 

@@ -59,13 +59,16 @@ from hypember.claims.render import (  # noqa: F401
     table,
     training,
     verdicts,
+    width_answer,
     width_rule,
+    width_sentence,
     width_step,
 )
 from hypember.claims.run import Run  # noqa: F401
 from hypember.claims.verdict import WORD, Comparison, Result, judge, per_env, summary  # noqa: F401
 
-DOCUMENT, README = ROOT / "REPRODUCTION.md", ROOT / "README.md"  # README: its headline block
+DOCUMENT = ROOT / "REPRODUCTION.md"
+OTHERS = ROOT / "README.md", ROOT / "docs" / "studies.md"  # their generated blocks: the headline, the width step
 
 
 # ----------------------------------------------------------------------------- command line
@@ -87,7 +90,7 @@ def main() -> int:
     parser.add_argument("--against", metavar="SCALE", help="with --compare: the committed run to compare with")
     parser.add_argument("--doc", default=str(DOCUMENT), help="the document (default: REPRODUCTION.md)")
     args = parser.parse_args()
-    docs = [args.doc, str(README)]
+    docs = [args.doc, *map(str, OTHERS)]
     if args.write:
         return cog("-r", *docs)
     if args.check:
