@@ -148,7 +148,7 @@ def short(value: float) -> str:
 
 
 def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06,
-                reference_room: float = 3.0, tail: float = 1.0):
+                reference_room: float = 1.5, tail: float = 1.0):
     """(low, high, off): y-limits spanning the agents on scale and the references near them, and
     the names of the curves off it. An agent is off scale by stats.off_scale on the median of its
     mean curve. The agents' mean values set the span through their central range (_robust_range),
@@ -156,8 +156,8 @@ def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06,
     cut at the axis, a curve over a few levels keeps all its points); their bands may widen it by
     as much again (a band beyond is cut: a failed seed inside an interval must not set the scale
     either). A reference widens the span to itself unless it lies more than `reference_room` times
-    the agents' scale (their span, at least their median's size) beyond it: zero action twenty
-    times worse than every agent would leave their differences a few pixels high. Only the last
+    the agents' scale (their span, at least their median's size) beyond it: zero action on a
+    robustness axis, three of the agents' spans below them, would squash them into a third of it. Only the last
     `tail` of each curve's points sets the scale (a learning curve's end, where agents are compared;
     its early points are cut at the axis and marked)."""
     curves = [_tail(c, tail) for c in curves]
@@ -277,10 +277,16 @@ def plot_cases(spec, ds, case: dict, env_kwargs: dict, save) -> None:
 
 
 def palette(names) -> dict:
-    """One colour per curve name, the same in every figure that draws the same agents."""
+    """One colour per curve name. Agents' curves keep one colour in every figure and every run: each
+    registered agent (and its UA curve, where UA is its headline) has its place in the registry's
+    order. Other names (selections, conditions) take the colours in the order given."""
     import seaborn as sns
 
-    return dict(zip(names, sns.color_palette("deep", len(names))))
+    names = [str(n) for n in names]
+    fixed = [curve_name(a, s) for a, spec in registry.AGENTS.items()
+             for s in [selections.MEAN] + ([selections.ua(1.0)] if spec.headline == "ua" else [])]
+    order = (fixed if set(names) & set(fixed) else []) + [n for n in names if n not in fixed]
+    return {n: c for n, c in zip(order, sns.color_palette("deep", len(order))) if n in names}
 
 
 def set_style() -> None:

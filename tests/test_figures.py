@@ -87,7 +87,8 @@ def test_a_reference_far_beyond_every_agent_is_off_scale_and_labelled_with_its_v
               for i, n in enumerate("abcde")]  # learning curves: their early points are cut
     curves += [figures.Curve("zero action", None, np.array([-2300.0]), reference="zero"),
                figures.Curve("classical", None, np.array([-92.0]), reference="classical")]
-    assert figures.axis_limits(curves)[2] == []  # over the whole curves, the early points set the span
+    assert figures.axis_limits(curves)[0] < figures.axis_limits(curves, tail=0.5)[0] - 100  # the early points
+    # set the span over the whole curves, and only there
     low, high, off = figures.axis_limits(curves, tail=0.5)
     assert off == ["zero action"]
     assert -1300 < low and (high - low) < 5 * (150 - 90)  # the final differences are readable
@@ -99,6 +100,31 @@ def test_a_reference_far_beyond_every_agent_is_off_scale_and_labelled_with_its_v
     # an agent as bad as the far reference is off scale too: the far reference anchors nothing
     failed = curves[:5] + [figures.Curve("f", x, np.full(8, -2200.0))] + curves[5:]
     assert figures.axis_limits(failed, tail=0.5)[2] == ["f", "zero action"]
+
+
+def test_a_reference_that_would_squash_the_agents_into_a_third_of_the_axis_is_off_scale():
+    """KS at long: the agents from -80 (0 %) to -850 (40 %), classical among them, zero action at
+    -2,280: on the axis it would leave the agents' 0-10 % differences a few pixels high."""
+    levels = np.array([0.0, 0.05, 0.1, 0.2, 0.3, 0.4])
+    curves = [figures.Curve(n, levels, np.array(ys, float)) for n, ys in (
+        ("a", [-85, -90, -110, -200, -450, -740]), ("b", [-110, -120, -130, -210, -300, -550]),
+        ("c", [-145, -150, -160, -230, -380, -620]))]
+    curves += [figures.Curve("classical", levels, np.array([-72.0, -80, -120, -270, -580, -850]),
+                             reference="classical"),
+               figures.Curve("zero action", None, np.array([-2280.0]), reference="zero")]
+    low, high, off = figures.axis_limits(curves)
+    assert off == ["zero action"]
+    assert -1100 < low < -864 and high > -72  # every agent and the classical curve stay on the axis
+
+
+def test_an_agent_keeps_its_colour_whichever_agents_a_figure_draws():
+    everyone = figures.palette(["TD3", "HypeRL", "PolyL0-TD3", "SUNRISE", "HypEMBER", "HypEMBER-UA"])
+    three = figures.palette(["HypeRL", "SUNRISE", "HypEMBER", "HypEMBER-UA"])
+    assert all(three[n] == everyone[n] for n in three)
+    assert len(set(everyone.values())) == 6
+    mine = figures.palette(["HypeRL", "my agent"])  # an unregistered agent takes a colour no agent has
+    assert mine["my agent"] not in everyone.values() and mine["HypeRL"] == everyone["HypeRL"]
+    assert list(figures.palette(["mean", "ua_0.25"]).values()) == list(figures.palette(["x", "y"]).values())
 
 
 def test_the_environments_import_no_plotting_code():
