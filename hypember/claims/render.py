@@ -58,8 +58,8 @@ def anchor(title: str) -> str:
 
 # ----------------------------------------------------------------------------- the blocks
 def headline(scale: str = "long") -> str:
-    """README's first lines: how many of the paper's claims `scale`'s run reproduces, and whether
-    its agents control the systems at all."""
+    """README's first lines: how many of the paper's claims `scale`'s run reproduces, whether its
+    agents control the systems at all, and for long the width step's outcome."""
     r, res = run(scale), results(scale)
     if not res:
         return f"`{scale}`: no cubes committed.\n"
@@ -73,8 +73,12 @@ def headline(scale: str = "long") -> str:
                      if w != OVERALL["holds"] and paper.count(w))
     checks = "; ".join(f"{CLAIMS[key].claim.split(': ', 1)[1].split(' (')[0]}: {OVERALL[res[key].word]}"
                        for key in PROJECT_CLAIMS)
+    wide = run("wide")
+    step = (f" Is HypEMBER weak because long's hypernetworks are 60x smaller than the paper's? The width step "
+            f"on KS: {width_rule(r, wide)['outcome']} ([docs/studies.md](docs/studies.md#the-width-step-on-ks))."
+            if scale == "long" and wide.present else "")
     return (f"At `{scale}`, the reproduction ({r.seeds} seeds), {full or 'none'} of the paper's {len(paper)} "
-            f"claims holds in full: {rest}. The project's own checks: {checks}.\n")
+            f"claims holds in full: {rest}. The project's own checks: {checks}.{step}\n")
 
 
 def verdicts() -> str:

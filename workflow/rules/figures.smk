@@ -146,7 +146,7 @@ rule fig_claims:
 
 
 rule reproduction:
-    # REPRODUCTION.md and README's headline, rewritten from the committed evidence's cubes (asked for
+    # REPRODUCTION.md, README's headline and docs/studies.md's width answer, rewritten from the committed evidence's cubes (asked for
     # by name, never by `rule all`: `snakemake --cores 1 reproduction`); the marker under results/
     # is the rule's output, so that a failed run never deletes the tracked page
     input:
