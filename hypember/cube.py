@@ -19,7 +19,7 @@ import numpy as np
 import torch
 import xarray as xr
 
-from hypember import atomic, runtime
+from hypember import atomic, layout, runtime
 from hypember.digest import digest
 
 ENGINE = "h5netcdf"
@@ -84,7 +84,7 @@ def git_commit() -> str:
     try:
         head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
         changed = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                  ":(exclude)reference"],
+                                  f":(exclude){layout.EVIDENCE}"],
                                  capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return "unknown"

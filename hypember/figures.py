@@ -157,7 +157,7 @@ def axis_limits(curves: list[Curve], band_room: float = 0.25, pad: float = 0.06,
     as much again (a band beyond is cut: a failed seed inside an interval must not set the scale
     either). A reference widens the span to itself unless it lies more than `reference_room` times
     the agents' scale (their span, at least their median's size) beyond it: zero action on a
-    robustness axis, three of the agents' spans below them, would squash them into a third of it. Only the last
+    robustness axis, three of the agents' spans below them, would squash them into a quarter of it. Only the last
     `tail` of each curve's points sets the scale (a learning curve's end, where agents are compared;
     its early points are cut at the axis and marked)."""
     curves = [_tail(c, tail) for c in curves]

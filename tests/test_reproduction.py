@@ -158,15 +158,28 @@ def test_the_width_rule_gives_the_answer_a_synthetic_cube_was_built_to_give(repr
     assert reproduction.width_rule(long, synthetic_run(reproduction, wide, seed=1))["outcome"] == outcome
 
 
-def test_the_width_sentence_leads_with_the_outcome_and_names_a_failed_guard(reproduction):
+def width_sentence(reproduction, wide):
     long = synthetic_run(reproduction, long_like)
-    undertrained = synthetic_run(reproduction, lambda a, p: long_like(a, p) * (1.5 if a == "sunrise" else 1.0), 1)
-    sentence = reproduction.width_sentence(reproduction.width_rule(long, undertrained))
-    assert sentence.startswith("**Inconclusive**, because the guard fails (SUNRISE returns -21")
-    assert "HypEMBER" not in sentence.split(": it may be undertrained")[0]  # only the failing agent is named
-    same = reproduction.width_sentence(reproduction.width_rule(long, synthetic_run(reproduction, long_like, 1)))
+    return reproduction.width_sentence(reproduction.width_rule(long, synthetic_run(reproduction, wide, seed=1)))
+
+
+def test_the_width_sentence_leads_with_the_outcome_and_names_the_failed_guards(reproduction):
+    one = width_sentence(reproduction, lambda a, p: long_like(a, p) * (1.5 if a == "sunrise" else 1.0))
+    assert one.startswith("**Inconclusive**, because the guard fails (SUNRISE returns -21")
+    assert "HypEMBER" not in one.split(": it may be undertrained")[0]  # only the failing agent is named
+    two = width_sentence(reproduction, lambda a, p: long_like(a, p) * (1.5 if a != "hyperl" else 1.0))
+    assert "HypEMBER (ua_0.25) returns" in two and "SUNRISE returns" in two and "they may be undertrained" in two
+
+
+def test_the_width_sentence_words_each_test_as_the_rule_judged_it(reproduction):
+    same = width_sentence(reproduction, long_like)
     assert same.startswith("**Not size**. ") and "still resolved against HypEMBER" in same
-    assert "2x or more" in same and "HypeRL's moves with" in same
+    assert "2x or more (as not size requires)" in same and "the same way as HypEMBER's" in same
+    smaller = width_sentence(reproduction, lambda a, p: long_like(a, p) * (0.5 if a == "hypember" and p > 0 else 1.0))
+    assert smaller.startswith("**Size matters**. ") and "within 1.5x (a sign of size)" in smaller
+    # SUNRISE no longer degrading: no ratio to print, and the test read as the rule read it (h > 1.5 s)
+    flat = width_sentence(reproduction, lambda a, p: long_like(a, 0.0) if a == "sunrise" else long_like(a, p))
+    assert "x SUNRISE's" not in flat and "2x or more" in flat
 
 
 def test_the_width_rules_guard_is_long_less_one_sd_over_seeds(reproduction):

@@ -124,7 +124,7 @@ def findings() -> str:
     total = sum(k not in PROJECT_CLAIMS for k in CLAIMS)
     long, wide = run("long"), run("wide")
     step = (f"its outcome, {width_rule(long, wide)['outcome']}, and why are below" if wide.present else
-            "it is under way, run in parts; its verdict will be written below")
+            "its verdict will be written below once its cubes are committed")
     out = [f"**What reproduces.** At `long`, the reproduction ({run('long').seeds} seeds), "
            f"{len(held) or 'none'} of the paper's {total} claims holds in full"
            + (f" ({', '.join(held)})" if held else "")
@@ -450,7 +450,8 @@ def width_rule(long: Run, wide: Run) -> dict:
     - not size if that gap stays resolved below zero at half its long size or more, HypEMBER's
       degradation stays at least 2x SUNRISE's, and HypeRL's degradation moves the same way as
       HypEMBER's from long to wide;
-    - inconclusive otherwise."""
+    - inconclusive otherwise.
+    Returns the outcome with each test's result (`tests`) and the numbers they read."""
     guard = {}
     for algo in WIDE_AGENTS:
         m = seed_means(long, algo, long.zero)
@@ -459,17 +460,23 @@ def width_rule(long: Run, wide: Run) -> dict:
     gap = {name: Comparison.of("HypEMBER - SUNRISE", r.ret("ks", "hypember", r.high), r.ret("ks", "sunrise", r.high))
            for name, r in (("long", long), ("wide", wide))}
     deg = {algo: (degradation(long, algo), degradation(wide, algo)) for algo in WIDE_AGENTS}
-    h, s_, hy = deg["hypember"][1], deg["sunrise"][1], deg["hyperl"]
-    if any(mean < floor for mean, floor in guard.values()):
+    (hl, h), s_, (yl, y) = deg["hypember"], deg["sunrise"][1], deg["hyperl"]
+    tests = {"trained": all(mean >= floor for mean, floor in guard.values()),
+             "gap unresolved": gap["wide"].word != "against",  # size
+             "degradation close": h <= 1.5 * s_,  # size
+             "gap kept": gap["wide"].high < 0 and gap["wide"].mean <= 0.5 * gap["long"].mean,  # not size
+             "degradation far": h >= 2 * s_,  # not size
+             "hyperl moves with": bool(np.sign(y - yl) == np.sign(h - hl))}  # not size
+    if not tests["trained"]:
         outcome = "inconclusive"
-    elif gap["wide"].word != "against" or h <= 1.5 * s_:
+    elif tests["gap unresolved"] or tests["degradation close"]:
         outcome = "size matters"
-    elif (gap["wide"].high < 0 and gap["wide"].mean <= 0.5 * gap["long"].mean and h >= 2 * s_
-          and np.sign(hy[1] - hy[0]) == np.sign(deg["hypember"][1] - deg["hypember"][0])):
+    elif tests["gap kept"] and tests["degradation far"] and tests["hyperl moves with"]:
         outcome = "not size"
     else:
         outcome = "inconclusive"
-    return {"guard": guard, "gap": gap, "degradation": deg, "outcome": outcome}
+    return {"guard": guard, "gap": gap, "degradation": deg, "tests": tests, "outcome": outcome,
+            "names": {a: wide.name(a) for a in WIDE_AGENTS}}
 
 
 @functools.cache
@@ -493,45 +500,55 @@ def width_words() -> str:
 
 
 def width_sentence(rule: dict) -> str:
-    """The rule's outcome in one sentence: why, and what each of its tests found."""
-    g, d = rule["gap"], rule["degradation"]
+    """The rule's outcome in one sentence, why, and what each of its tests found."""
+    g, d, t, name = rule["gap"], rule["degradation"], rule["tests"], rule["names"]
+    h, s_ = name["hypember"], name["sunrise"]
     fails = [a for a, (mean, floor) in rule["guard"].items() if mean < floor]
-    guard = "; ".join(f"{label(a)} returns {num(rule['guard'][a][0])} at 0 %, below long's mean less one sd, "
+    guard = ", ".join(f"{name[a]} returns {num(rule['guard'][a][0])} at 0 % against long's mean less one sd, "
                       f"{num(rule['guard'][a][1])}" for a in fails)
-    if g["wide"].word != "against":
-        gap = "no longer resolved against HypEMBER (a sign of size)"
-    elif g["wide"].mean <= 0.5 * g["long"].mean:
-        gap = "still resolved against HypEMBER at half its long size or more (as not size requires)"
-    else:
-        gap = "resolved against HypEMBER, at less than half its long size (neither test's)"
-    ratio = d["hypember"][1] / d["sunrise"][1]
-    deg = ("within 1.5x (a sign of size)" if ratio <= 1.5 else
-           "2x or more (as not size requires)" if ratio >= 2 else "between 1.5x and 2x (neither test's)")
-    (hl, hw), (yl, yw) = d["hypember"], d["hyperl"]
-    same = np.sign(yw - yl) == np.sign(hw - hl)
+    gap = ("no longer resolved against HypEMBER (a sign of size)" if t["gap unresolved"] else
+           "still resolved against HypEMBER at half its long size or more (as not size requires)" if t["gap kept"]
+           else "resolved against HypEMBER but at less than half its long size (not size requires half or more)")
+    (hl, hw), (sl, sw), (yl, yw) = d["hypember"], d["sunrise"], d["hyperl"]
+    times = f"{hw / sw:.2f}x " if sw > 0 else ""
+    deg = ("within 1.5x (a sign of size)" if t["degradation close"] else
+           "2x or more (as not size requires)" if t["degradation far"] else
+           "above 1.5x and below 2x (neither outcome's threshold)")
+    hyperl = ("the same way as HypEMBER's (as not size requires)" if t["hyperl moves with"] else
+              "the other way from HypEMBER's (not size requires the same way)")
     head = {"size matters": "**Size matters**", "not size": "**Not size**",
             "inconclusive": "**Inconclusive**"}[rule["outcome"]]
-    why = (f", because the guard fails ({guard}: it may be undertrained), so the size tests do not decide"
-           if fails else "")
-    return (f"{head}{why}. HypEMBER minus SUNRISE at 30-40 % measurement is {g['wide'].text()} wide against "
-            f"{g['long'].text()} long: {gap}. HypEMBER's degradation at {pct([WIDE_NOISE])} is "
-            f"{100 * hw:+.0f} %, {ratio:.1f}x SUNRISE's {100 * d['sunrise'][1]:+.0f} % (long {100 * hl:+.0f} % "
-            f"and {100 * d['sunrise'][0]:+.0f} %): {deg}. HypeRL's moves {'with' if same else 'against'} "
-            f"HypEMBER's ({100 * yl:+.0f} % to {100 * yw:+.0f} %).\n")
+    why = (f", because the guard fails ({guard}: {'it' if len(fails) == 1 else 'they'} may be undertrained), so "
+           "the size tests do not decide" if fails else "")
+    return (f"{head}{why}. {h} minus {s_} at 30-40 % measurement is {g['wide'].text()} wide against "
+            f"{g['long'].text()} long: {gap}. From 0 to {pct([WIDE_NOISE])}, {h} degrades by {100 * hw:+.0f} %, "
+            f"{times}{s_}'s {100 * sw:+.0f} % (long {100 * hl:+.0f} % and {100 * sl:+.0f} %): {deg}. "
+            f"HypeRL degrades by {100 * yw:+.0f} % (long {100 * yl:+.0f} %), moving {hyperl}.\n")
 
 
 def width_shift(long: Run, wide: Run) -> str:
-    """Each agent wide minus long, on the same episodes and noise draws: what the width bought."""
-    rows = [[label(a)] + [Comparison.of("", wide.ret("ks", a, lv), long.ret("ks", a, lv)).text()
-                          for lv in (wide.zero, [WIDE_NOISE], wide.high)] for a in WIDE_AGENTS]
-    return table(["wide minus long, KS measurement", pct(wide.zero), pct([WIDE_NOISE]), pct(wide.high)], rows)
+    """Each agent wide minus long, on the same episodes and noise draws: what the width bought;
+    HypEMBER's mean action too, beside its headline UA selection (the one the rule judges)."""
+    rows = [(wide.name(a), a, None) for a in WIDE_AGENTS]
+    rows.insert(1, (f"{label('hypember')} (mean)", "hypember", "mean"))
+    levels = (wide.zero, [WIDE_NOISE], wide.high)
+    cells = [[shown] + [Comparison.of("", wide.ret("ks", a, lv, selection=sel),
+                                      long.ret("ks", a, lv, selection=sel)).text() for lv in levels]
+             for shown, a, sel in rows]
+    return table(["wide minus long, KS measurement", *(pct(lv) for lv in levels)], cells)
+
+
+def width_missing() -> str:
+    """What the width step's blocks say while long's or wide's cubes are not committed."""
+    return "; ".join(f"no `{s}` cubes are committed ({layout.evidence_dir(s)}/cubes)"
+                     for s in ("long", "wide") if not run(s).present) + ".\n"
 
 
 def width_answer() -> str:
     """The width step's outcome and what the width changed, agent by agent (docs/studies.md's answer)."""
     long, wide = run("long"), run("wide")
     if not (long.present and wide.present):
-        return "Pending: the `wide` run is going on in parts; reference/wide holds its finished jobs.\n"
+        return width_missing()
     return width_sentence(width_rule(long, wide)) + "\n" + width_shift(long, wide)
 
 
@@ -539,11 +556,10 @@ def width_step() -> str:
     """REPRODUCTION.md's width-step section: the rule's outcome in one sentence, and its numbers."""
     long, wide = run("long"), run("wide")
     if not (long.present and wide.present):
-        return ("`wide`: no cubes committed yet (the run is going on in parts; reference/wide holds its "
-                "finished jobs).\n")
+        return width_missing()
     rule = width_rule(long, wide)
     d = rule["degradation"]
-    rows = [[label(a), num(rule["guard"][a][0]), num(rule["guard"][a][1]),
+    rows = [[rule["names"][a], num(rule["guard"][a][0]), num(rule["guard"][a][1]),
              "yes" if rule["guard"][a][0] >= rule["guard"][a][1] else "no",
              f"{100 * d[a][0]:+.0f} %", f"{100 * d[a][1]:+.0f} %"] for a in WIDE_AGENTS]
     return (width_sentence(rule) + "\n" + table(["agent", "wide, 0 %", "long's mean - 1 sd", "trained",

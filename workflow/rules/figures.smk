@@ -150,7 +150,7 @@ rule reproduction:
     # by name, never by `rule all`: `snakemake --cores 1 reproduction`); the marker under results/
     # is the rule's output, so that a failed run never deletes the tracked page
     input:
-        sorted(Path(workflow.basedir).glob("reference/*/cubes/*.nc")),
+        sorted(Path(workflow.basedir).glob(f"{layout.EVIDENCE}/*/cubes/*.nc")),
         "hypember/claims/paper.yaml",
     output:
         touch("results/reproduction.written"),
