@@ -102,7 +102,7 @@ def test_a_reference_far_beyond_every_agent_is_off_scale_and_labelled_with_its_v
     assert figures.axis_limits(failed, tail=0.5)[2] == ["f", "zero action"]
 
 
-def test_a_reference_that_would_squash_the_agents_into_a_third_of_the_axis_is_off_scale():
+def test_a_reference_that_would_squash_the_agents_into_a_quarter_of_the_axis_is_off_scale():
     """KS at long: the agents from -80 (0 %) to -850 (40 %), classical among them, zero action at
     -2,280: on the axis it would leave the agents' 0-10 % differences a few pixels high."""
     levels = np.array([0.0, 0.05, 0.1, 0.2, 0.3, 0.4])

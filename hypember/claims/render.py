@@ -73,10 +73,10 @@ def headline(scale: str = "long") -> str:
                      if w != OVERALL["holds"] and paper.count(w))
     checks = "; ".join(f"{CLAIMS[key].claim.split(': ', 1)[1].split(' (')[0]}: {OVERALL[res[key].word]}"
                        for key in PROJECT_CLAIMS)
-    wide = run("wide")
+    rule = committed_width_rule()
     step = (f" Is HypEMBER weak because long's hypernetworks are 60x smaller than the paper's? The width step "
-            f"on KS: {width_rule(r, wide)['outcome']} ([docs/studies.md](docs/studies.md#the-width-step-on-ks))."
-            if scale == "long" and wide.present else "")
+            f"on KS: {rule['outcome']} ([docs/studies.md](docs/studies.md#the-width-step-on-ks))."
+            if scale == "long" and rule else "")
     return (f"At `{scale}`, the reproduction ({r.seeds} seeds), {full or 'none'} of the paper's {len(paper)} "
             f"claims holds in full: {rest}. The project's own checks: {checks}.{step}\n")
 
@@ -122,8 +122,8 @@ def findings() -> str:
     seen = named(("seen, one seed", "not seen, one seed"))
     checks = "; ".join(f"{CLAIMS[k].title.lower()}: {WORD[res[k].word]}" for k in PROJECT_CLAIMS)
     total = sum(k not in PROJECT_CLAIMS for k in CLAIMS)
-    long, wide = run("long"), run("wide")
-    step = (f"its outcome, {width_rule(long, wide)['outcome']}, and why are below" if wide.present else
+    rule = committed_width_rule()
+    step = (f"its outcome, {rule['outcome']}, and why are below" if rule else
             "its verdict will be written below once its cubes are committed")
     out = [f"**What reproduces.** At `long`, the reproduction ({run('long').seeds} seeds), "
            f"{len(held) or 'none'} of the paper's {total} claims holds in full"
@@ -461,7 +461,8 @@ def width_rule(long: Run, wide: Run) -> dict:
            for name, r in (("long", long), ("wide", wide))}
     deg = {algo: (degradation(long, algo), degradation(wide, algo)) for algo in WIDE_AGENTS}
     (hl, h), s_, (yl, y) = deg["hypember"], deg["sunrise"][1], deg["hyperl"]
-    tests = {"trained": all(mean >= floor for mean, floor in guard.values()),
+    undertrained = [a for a, (mean, floor) in guard.items() if mean < floor]
+    tests = {"trained": not undertrained,
              "gap unresolved": gap["wide"].word != "against",  # size
              "degradation close": h <= 1.5 * s_,  # size
              "gap kept": gap["wide"].high < 0 and gap["wide"].mean <= 0.5 * gap["long"].mean,  # not size
@@ -475,8 +476,15 @@ def width_rule(long: Run, wide: Run) -> dict:
         outcome = "not size"
     else:
         outcome = "inconclusive"
-    return {"guard": guard, "gap": gap, "degradation": deg, "tests": tests, "outcome": outcome,
-            "names": {a: wide.name(a) for a in WIDE_AGENTS}}
+    return {"guard": guard, "undertrained": undertrained, "gap": gap, "degradation": deg, "tests": tests,
+            "outcome": outcome, "names": {a: wide.name(a) for a in WIDE_AGENTS}}
+
+
+@functools.cache
+def committed_width_rule() -> dict | None:
+    """The width rule on the committed long and wide cubes, computed once; None until both exist."""
+    long, wide = run("long"), run("wide")
+    return width_rule(long, wide) if long.present and wide.present else None
 
 
 @functools.cache
@@ -503,7 +511,7 @@ def width_sentence(rule: dict) -> str:
     """The rule's outcome in one sentence, why, and what each of its tests found."""
     g, d, t, name = rule["gap"], rule["degradation"], rule["tests"], rule["names"]
     h, s_ = name["hypember"], name["sunrise"]
-    fails = [a for a, (mean, floor) in rule["guard"].items() if mean < floor]
+    fails = rule["undertrained"]
     guard = ", ".join(f"{name[a]} returns {num(rule['guard'][a][0])} at 0 % against long's mean less one sd, "
                       f"{num(rule['guard'][a][1])}" for a in fails)
     gap = ("no longer resolved against HypEMBER (a sign of size)" if t["gap unresolved"] else
@@ -546,26 +554,25 @@ def width_missing() -> str:
 
 def width_answer() -> str:
     """The width step's outcome and what the width changed, agent by agent (docs/studies.md's answer)."""
-    long, wide = run("long"), run("wide")
-    if not (long.present and wide.present):
+    rule = committed_width_rule()
+    if not rule:
         return width_missing()
-    return width_sentence(width_rule(long, wide)) + "\n" + width_shift(long, wide)
+    return width_sentence(rule) + "\n" + width_shift(run("long"), run("wide"))
 
 
 def width_step() -> str:
     """REPRODUCTION.md's width-step section: the rule's outcome in one sentence, and its numbers."""
-    long, wide = run("long"), run("wide")
-    if not (long.present and wide.present):
+    rule = committed_width_rule()
+    if not rule:
         return width_missing()
-    rule = width_rule(long, wide)
     d = rule["degradation"]
     rows = [[rule["names"][a], num(rule["guard"][a][0]), num(rule["guard"][a][1]),
-             "yes" if rule["guard"][a][0] >= rule["guard"][a][1] else "no",
+             "no" if a in rule["undertrained"] else "yes",
              f"{100 * d[a][0]:+.0f} %", f"{100 * d[a][1]:+.0f} %"] for a in WIDE_AGENTS]
     return (width_sentence(rule) + "\n" + table(["agent", "wide, 0 %", "long's mean - 1 sd", "trained",
                                                  "degradation long", "degradation wide"], rows)
             + "\nEach agent wide minus long (return; above zero: the wider agent does better):\n\n"
-            + width_shift(long, wide)
+            + width_shift(run("long"), run("wide"))
             + "\nEach claim on KS, long's agents against the width step's (the same episodes and noise draws):\n\n"
             + width_words())
 

@@ -146,9 +146,10 @@ rule fig_claims:
 
 
 rule reproduction:
-    # REPRODUCTION.md, README's headline and docs/studies.md's width answer, rewritten from the committed evidence's cubes (asked for
-    # by name, never by `rule all`: `snakemake --cores 1 reproduction`); the marker under results/
-    # is the rule's output, so that a failed run never deletes the tracked page
+    # REPRODUCTION.md, README's headline and docs/studies.md's width answer, rewritten from the
+    # committed evidence's cubes (asked for by name, never by `rule all`: `snakemake --cores 1
+    # reproduction`); the marker under results/ is the rule's output, so that a failed run never
+    # deletes the tracked page
     input:
         sorted(Path(workflow.basedir).glob(f"{layout.EVIDENCE}/*/cubes/*.nc")),
         "hypember/claims/paper.yaml",
